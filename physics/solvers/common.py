@@ -1,0 +1,195 @@
+"""What every solver shares: settings, the free degrees of freedom, the residual measure.
+
+Convergence is measured the same way for all solvers::
+
+    residual = max |f_i| over free dofs i  /  force scale
+
+where f is the net (internal + external) force and the force scale is the
+largest component of any applied force or element force. A solve converges
+when ``residual <= settings.tol``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..model import Model
+from ..state import Loads, Report, State, Supports
+from ..system import System
+
+Observer = Callable[[int, np.ndarray, float], None]
+"""observer(iteration, positions (n,3), residual): called every ``record_every`` iterations; must copy."""
+
+
+@dataclass
+class Settings:
+    """Settings shared by all solvers.
+
+    tol: convergence threshold on the relative residual.
+    max_iter: iteration budget (Newton iterations or explicit time steps).
+    record_every: call ``observer`` every this many iterations (0: only at the end).
+    keep_planar: when the scene is planar (all positions, targets, loads and
+        clamp tangents in one coordinate plane), keep it planar by fixing the
+        out-of-plane axis. Removes out-of-plane zero-energy modes and a third
+        of the unknowns.
+    """
+
+    tol: float = 1e-8
+    max_iter: int = 200
+    record_every: int = 0
+    observer: Observer | None = None
+    keep_planar: bool = True
+
+
+@dataclass
+class NewtonSettings(Settings):
+    """Static Newton: sparse Hessian, line search, inertia-controlled shift, increment cut-back.
+
+    max_cutbacks: how many times a failed increment may be halved.
+    chord_steps: extra corrections per iteration that re-use the factorisation.
+    previous_loads: loads in force before this solve, so a failed increment
+        can ramp loads as well as prescribed displacements.
+    """
+
+    max_iter: int = 100
+    max_cutbacks: int = 12
+    max_increments: int = 400
+    chord_steps: int = 2
+    previous_loads: Loads | None = None
+
+
+@dataclass
+class DynamicRelaxationSettings(Settings):
+    """Dynamic relaxation with kinetic damping (Barnes 1999).
+
+    dt: fictitious time step (any positive value: masses scale with dt^2).
+    mass_factor: fictitious mass m_i = mass_factor * dt^2 / 2 * sum_j |K_ij|;
+        1 is the stability limit by Gershgorin's theorem, >1 adds margin, <1 is
+        unstable.
+    mass_update_every: recompute the masses from the current stiffness at
+        kinetic energy peaks at most every this many steps.
+    """
+
+    max_iter: int = 200_000
+    tol: float = 1e-6
+    dt: float = 1.0
+    mass_factor: float = 1.1
+    mass_update_every: int = 200
+
+
+@dataclass
+class VerletSettings(Settings):
+    """Damped position Verlet with the real lumped masses (the seed's method).
+
+    dt: time step [s]; None = safety * the Gershgorin stability estimate.
+    damping: velocity damping per step (0..1), x_{t+1} = x_t + (1 - damping)(x_t - x_{t-1}) + dt^2 a.
+    """
+
+    max_iter: int = 400_000
+    tol: float = 1e-6
+    dt: float | None = None
+    safety: float = 0.9
+    damping: float = 0.01
+
+
+@dataclass
+class Problem:
+    """A system plus the degrees of freedom a solver moves."""
+
+    system: System
+    fixed: np.ndarray  # (n, 3) bool, supports plus the planar lock
+    target: np.ndarray  # (n, 3)
+    free_flat: np.ndarray  # (3n,) bool
+    dof_index: np.ndarray  # (3n,) int, free dofs numbered, -1 fixed
+    planar_axis: int | None
+
+    @property
+    def free_count(self) -> int:
+        return int(self.free_flat.sum())
+
+    def residual(self, f: np.ndarray, scale: float) -> float:
+        ff = f.reshape(-1)[self.free_flat]
+        if ff.size == 0:
+            return 0.0
+        return float(np.abs(ff).max()) / max(scale, 1e-300)
+
+    def apply_targets(self, x: np.ndarray) -> np.ndarray:
+        return np.where(self.fixed, self.target, x)
+
+
+def planar_axis(model: Model, supports: Supports, loads: Loads, x: np.ndarray) -> int | None:
+    """The axis normal to a plane that holds the whole scene, or None."""
+    for k in (2, 1, 0):
+        c = x[0, k]
+        span = max(float(np.ptp(x)), 1e-300)
+        if np.ptp(x[:, k]) > 1e-12 * span:
+            continue
+        if np.any(np.abs(supports.target[supports.fixed[:, k], k] - c) > 1e-12 * span):
+            continue
+        if np.any(loads.force[:, k]) or loads.gravity[k] != 0:
+            continue
+        if supports.clamp_count and np.any(supports.clamp_tangent[:, k]):
+            continue
+        return k
+    return None
+
+
+def prepare(model: Model, supports: Supports, loads: Loads, x: np.ndarray, settings: Settings,
+            system: System | None = None) -> Problem:
+    system = system or System(model, supports, loads)
+    fixed = supports.fixed.copy()
+    axis = planar_axis(model, supports, loads, x) if settings.keep_planar else None
+    target = supports.target.copy()
+    if axis is not None:
+        unfixed = ~fixed[:, axis]
+        fixed[:, axis] = True
+        target[unfixed, axis] = x[unfixed, axis]
+    free_flat = ~fixed.reshape(-1)
+    dof_index = np.full(free_flat.size, -1, np.int64)
+    dof_index[free_flat] = np.arange(int(free_flat.sum()))
+    return Problem(system, fixed, target, free_flat, dof_index, axis)
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.t0 = time.perf_counter()
+
+    @property
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+
+def initial_position(model: Model, state: State | None) -> np.ndarray:
+    x = model.node_position0 if state is None else state.position
+    return np.array(x, dtype=float, copy=True)
+
+
+def strain_guard(system: System, x: np.ndarray, limit: float = 2.0) -> str | None:
+    """A cause in words when the geometry has blown up (non-finite or absurd strain)."""
+    if not np.all(np.isfinite(x)):
+        return "positions became non-finite (NaN or inf)"
+    if system.axial is not None:
+        eps = system.axial.strain(x)
+        worst = float(np.abs(eps).max()) if eps.size else 0.0
+        if worst > limit:
+            return f"axial strain reached {worst:.3g} (limit {limit:g}): the structure blew up"
+    return None
+
+
+def stable_time_step(row_sum: np.ndarray, mass: np.ndarray, damping: float = 0.0) -> float:
+    """Stability estimate of (damped) Verlet: dt <= sqrt(2 (2 - damping) / lambda_max).
+
+    lambda_max <= max_i (sum_j |K_ij|) / m_i by Gershgorin's theorem.
+    """
+    lam = float(np.max(row_sum / mass)) if row_sum.size else 0.0
+    if lam <= 0:
+        return float("inf")
+    return float(np.sqrt(2.0 * (2.0 - damping) / lam))
+
+
+__all__ = ["Settings", "NewtonSettings", "DynamicRelaxationSettings", "VerletSettings", "Problem", "prepare",
+           "Observer", "Report", "State", "Clock", "field"]

@@ -1,0 +1,104 @@
+"""Dynamic relaxation with kinetic damping and fictitious masses (Barnes).
+
+Leapfrog integration of ``m v' = f`` with fictitious masses chosen from the
+stiffness so that the integration is stable without tuning (Barnes 1999,
+"Form finding and analysis of tension structures by dynamic relaxation",
+Int. J. Space Struct. 14; Day 1965). With Gershgorin's bound
+``lambda_max <= max_i sum_j |K_ij| / m_i`` and the leapfrog limit
+``dt omega_max < 2``, masses ``m_i = mass_factor * dt^2 / 4 * sum_j |K_ij|``
+are stable for ``mass_factor >= 1``; the default 2 is Barnes's rule
+``m = dt^2 S / 2`` and leaves margin for stiffening.
+
+Kinetic damping: velocities are integrated undamped; when the kinetic energy
+falls, its peak has passed, the nodes are moved back to the estimated peak
+(``x* = x_t - dt/2 v_{t-1/2}``), velocities are zeroed and the masses are
+refreshed from the current stiffness.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Model
+from ..state import Loads, Report, State, Supports
+from ..system import System
+from .common import Clock, DynamicRelaxationSettings, initial_position, prepare
+from .explicit import DivergenceGuard
+
+
+def fictitious_mass(system: System, x: np.ndarray, dt: float, mass_factor: float) -> np.ndarray:
+    rs = system.stiffness_row_sum(x)
+    floor = max(float(rs.max()) * 1e-12, 1e-300)
+    return mass_factor * dt * dt / 4.0 * np.maximum(rs, floor)
+
+
+def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
+          settings: DynamicRelaxationSettings | None = None) -> tuple[State, Report]:
+    settings = settings or DynamicRelaxationSettings()
+    clock = Clock()
+    x = initial_position(model, state)
+    system = System(model, supports, loads)
+    prob = prepare(model, supports, loads, x, settings, system)
+    x = prob.apply_targets(x)
+    fixed = prob.fixed
+    dt = float(settings.dt)
+    m = fictitious_mass(system, x, dt, settings.mass_factor)
+    span = float(np.ptp(x, axis=0).max()) or 1.0
+    guard = DivergenceGuard(system, span)
+    v = np.zeros_like(x)
+    ke_prev = 0.0
+    last_update = 0
+    res_hist, ke_hist = [], []
+    reason, converged, diverged = "", False, False
+    res = float("nan")
+    it = 0
+    for it in range(settings.max_iter):
+        f, scale = system.forces(x)
+        f[fixed] = 0.0
+        res = prob.residual(f, scale)
+        res_hist.append(res)
+        if settings.observer is not None and settings.record_every and it % settings.record_every == 0:
+            settings.observer(it, x, res)
+        if res <= settings.tol:
+            converged = True
+            break
+        v_old = v
+        v = v + dt * f / m
+        ke = 0.5 * float(np.sum(m * v * v))
+        ke_hist.append(ke)
+        if ke < ke_prev:
+            # the kinetic energy peaked between t - dt/2 and t + dt/2
+            x = x - 0.5 * dt * v_old
+            v = np.zeros_like(x)
+            ke_prev = 0.0
+            guard.reset()
+            if it - last_update >= settings.mass_update_every:
+                m = fictitious_mass(system, x, dt, settings.mass_factor)
+                last_update = it
+            continue
+        ke_prev = ke
+        step = dt * v
+        x = x + step
+        cause = guard.check(it, x, ke, float(np.abs(step).max()))
+        if cause:
+            diverged = True
+            limit = settings.mass_factor
+            reason = (f"diverged at step {it}: {cause}; mass_factor {limit:g}"
+                      + (f" is below the stability limit 1 (the time step dt={dt:g} exceeds the stability "
+                         f"estimate {dt * np.sqrt(limit):.3g}); use mass_factor >= 2"
+                         if limit < 1 else "; raise mass_factor"))
+            break
+    else:
+        it = settings.max_iter
+    if converged:
+        reason = f"converged: residual {res:.2e} <= tol {settings.tol:.0e} after {it} steps"
+    elif not diverged:
+        reason = (f"did not converge: residual {res:.2e} > tol {settings.tol:.0e} after {settings.max_iter} steps "
+                  f"(bending makes the problem stiff; use the newton solver or raise max_iter)")
+    if settings.observer is not None:
+        settings.observer(it, x, res)
+    report = Report(solver="dynamic_relaxation", converged=converged, reason=reason, iterations=it, residual=res,
+                    wall_s=clock.elapsed, diverged=diverged,
+                    history={"residual": np.asarray(res_hist), "kinetic_energy": np.asarray(ke_hist)},
+                    stable_dt=dt * float(np.sqrt(settings.mass_factor)))
+    return State(position=x, velocity=v), report

@@ -1,0 +1,44 @@
+"""Divergence guards shared by the explicit solvers.
+
+An explicit integrator past its stable time step does not always produce NaN:
+it can produce finite garbage. The guards watch kinetic-energy growth, the
+distance a node travels in one step, and axial strain, not only NaN.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from ..system import System
+from .common import strain_guard
+
+
+class DivergenceGuard:
+    """Watches an explicit integration; ``check`` returns a cause in words, or None."""
+
+    def __init__(self, system: System, span: float, window: int = 40, growth: float = 1e6):
+        self.system = system
+        self.span = span
+        self.window = window
+        self.growth = growth
+        self.ke: deque[float] = deque(maxlen=window + 1)
+
+    def reset(self) -> None:
+        self.ke.clear()
+
+    def check(self, it: int, x: np.ndarray, ke: float, step_max: float) -> str | None:
+        self.ke.append(ke)
+        if not np.isfinite(ke) or not np.isfinite(step_max):
+            return "kinetic energy or positions became non-finite"
+        if len(self.ke) == self.ke.maxlen:
+            first, last = self.ke[0], self.ke[-1]
+            ks = np.fromiter(self.ke, float)
+            if first > 0 and last > self.growth * first and np.all(np.diff(ks) >= 0):
+                return f"kinetic energy grew {last / first:.1e}x in {self.window} steps"
+        if step_max > 0.5 * self.span:
+            return f"a node moved {step_max:.3g} m in one step, more than half the structure's size {self.span:.3g} m"
+        if it % 25 == 0:
+            return strain_guard(self.system, x)
+        return None

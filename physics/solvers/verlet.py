@@ -1,0 +1,84 @@
+"""Damped position Verlet with the real lumped masses: the seed's method, kept as the baseline.
+
+    x_{t+1} = x_t + (1 - damping) (x_t - x_{t-1}) + dt^2 f_t / m
+
+(Fleischmann & Menges, eCAADe 2012, after Jakobsen 2001 and Kangaroo.) It
+is stable for ``dt^2 lambda_max <= 2 (2 - damping)``; ``lambda_max`` is
+bounded by Gershgorin's theorem, ``max_i sum_j |K_ij| / m_i``, which gives the
+stability estimate reported with every solve. The default time step is 0.9
+of that estimate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Model
+from ..state import Loads, Report, State, Supports
+from ..system import System
+from .common import Clock, VerletSettings, initial_position, prepare, stable_time_step
+from .explicit import DivergenceGuard
+
+
+def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
+          settings: VerletSettings | None = None) -> tuple[State, Report]:
+    settings = settings or VerletSettings()
+    clock = Clock()
+    x = initial_position(model, state)
+    system = System(model, supports, loads)
+    prob = prepare(model, supports, loads, x, settings, system)
+    x = prob.apply_targets(x)
+    fixed = prob.fixed
+    mass = model.node_mass.copy()
+    positive = mass[mass > 0]
+    mass[mass <= 0] = positive.min() if positive.size else 1.0
+    m = np.repeat(mass[:, None], 3, axis=1)
+    rs = system.stiffness_row_sum(x)
+    zeta = float(settings.damping)
+    dt_est = stable_time_step(rs[~fixed], m[~fixed], zeta)
+    dt = settings.dt if settings.dt is not None else settings.safety * dt_est
+    v0 = state.velocity if state is not None and state.velocity is not None else np.zeros_like(x)
+    x_prev = x - dt * np.where(fixed, 0.0, v0)
+    span = float(np.ptp(x, axis=0).max()) or 1.0
+    guard = DivergenceGuard(system, span)
+    res_hist, ke_hist = [], []
+    reason, converged, diverged = "", False, False
+    res = float("nan")
+    it = 0
+    for it in range(settings.max_iter):
+        f, scale = system.forces(x)
+        res = prob.residual(f, scale)
+        res_hist.append(res)
+        if settings.observer is not None and settings.record_every and it % settings.record_every == 0:
+            settings.observer(it, x, res)
+        if res <= settings.tol:
+            converged = True
+            break
+        step = (1.0 - zeta) * (x - x_prev) + (dt * dt) * f / m
+        step[fixed] = 0.0
+        x_prev, x = x, x + step
+        ke = 0.5 * float(np.sum(m * step * step)) / (dt * dt)
+        ke_hist.append(ke)
+        cause = guard.check(it, x, ke, float(np.abs(step).max()))
+        if cause:
+            diverged = True
+            reason = f"diverged at step {it}: {cause}"
+            if dt > dt_est:
+                reason += (f"; time step {dt:.3g} s exceeds the stability estimate {dt_est:.3g} s: "
+                           f"leave dt unset or use dt <= {dt_est:.3g}")
+            break
+    else:
+        it = settings.max_iter
+    if converged:
+        reason = f"converged: residual {res:.2e} <= tol {settings.tol:.0e} after {it} steps of {dt:.3g} s"
+    elif not diverged:
+        reason = (f"did not converge: residual {res:.2e} > tol {settings.tol:.0e} after {settings.max_iter} steps "
+                  f"of {dt:.3g} s (damping {zeta:g}); use dynamic_relaxation or newton, or raise max_iter")
+    if settings.observer is not None:
+        settings.observer(it, x, res)
+    v = (x - x_prev) / dt
+    report = Report(solver="verlet", converged=converged, reason=reason, iterations=it, residual=res,
+                    wall_s=clock.elapsed, diverged=diverged,
+                    history={"residual": np.asarray(res_hist), "kinetic_energy": np.asarray(ke_hist)},
+                    stable_dt=dt_est)
+    return State(position=x, velocity=v), report

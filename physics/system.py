@@ -1,0 +1,214 @@
+"""The assembled system: active terms of a model under given supports and loads.
+
+``System`` gathers the force terms a scene actually uses (a cable net has no
+bending term, a model without links no link term), scatters element forces
+with one ``np.bincount`` per axis, and assembles sparse Hessians from a
+pattern computed once: each element entry's place in the CSR data array is
+precomputed, so an assembly is a single weighted ``bincount``.
+
+Convergence is judged the same way for every solver (``residual``): the
+largest out-of-balance force on a free degree of freedom divided by the force
+scale of the problem, the largest of |applied force| and |element force|
+components.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+from .model import Model
+from .state import Loads, Supports
+from .terms import Axial, Links, VectorBending, bending_from_clamps, bending_from_hinges
+
+
+@dataclass
+class _Pattern:
+    """CSR pattern of the Hessian restricted to ``dof_index >= 0`` rows and columns."""
+
+    entry_slot: np.ndarray  # (E,) slot in data for each kept element entry
+    entry_keep: np.ndarray  # (E_all,) bool
+    indptr: np.ndarray
+    indices: np.ndarray
+    size: int
+
+
+class System:
+    """Energy, forces and Hessian of a model under supports and loads."""
+
+    def __init__(self, model: Model, supports: Supports, loads: Loads):
+        self.model = model
+        self.supports = supports
+        self.loads = loads
+        n = model.node_count
+        self.n = n
+        terms: list = []
+        bars = np.flatnonzero(model.bar_active)
+        self.axial = None
+        if bars.size:
+            self.axial = Axial(model.bar_nodes[bars], model.bar_rest_length[bars], model.bar_EA[bars],
+                               model.bar_tension_only[bars])
+            self.axial_index = bars
+            terms.append(self.axial)
+        self.bending = None
+        if model.hinge_count:
+            self.bending = bending_from_hinges(model.hinge_nodes, model.hinge_rest_length, model.hinge_EI,
+                                               model.hinge_rest_w)
+            terms.append(self.bending)
+        self.clamps = None
+        if supports.clamp_count:
+            self.clamps = bending_from_clamps(supports.clamp_nodes, supports.target[supports.clamp_nodes[:, 0]],
+                                              supports.clamp_tangent, supports.clamp_length, supports.clamp_EI)
+            terms.append(self.clamps)
+        self.links = None
+        links = np.flatnonzero(model.link_active)
+        if links.size:
+            self.links = Links(model.link_nodes[links], model.link_stiffness[links])
+            self.link_index = links
+            terms.append(self.links)
+        self.terms = terms
+        self.f_ext = loads.external(model)
+        self._scatter_nodes = np.concatenate([t.nodes.ravel() for t in terms]) if terms else np.zeros(0, np.int64)
+        self._patterns: dict[bytes, _Pattern] = {}
+        self._linear_hessian: dict[int, np.ndarray] = {}
+
+    # ------------------------------------------------------------- evaluation
+    def energy(self, x: np.ndarray) -> float:
+        """Total potential energy [J]: strain energy minus the work of the external forces."""
+        return sum(t.energy(x) for t in self.terms) - float(np.vdot(self.f_ext, x))
+
+    def internal_energy(self, x: np.ndarray) -> float:
+        return sum(t.energy(x) for t in self.terms)
+
+    def element_forces(self, x: np.ndarray) -> np.ndarray:
+        """(E, 3) all element node forces, in the order of ``_scatter_nodes``."""
+        if not self.terms:
+            return np.zeros((0, 3))
+        return np.concatenate([t.element_forces(x).reshape(-1, 3) for t in self.terms])
+
+    def forces(self, x: np.ndarray) -> tuple[np.ndarray, float]:
+        """(n, 3) [N] net force (internal + external) on every node, and the force scale [N]."""
+        fe = self.element_forces(x)
+        idx = self._scatter_nodes
+        f = np.column_stack([np.bincount(idx, weights=fe[:, k], minlength=self.n) for k in range(3)])
+        f += self.f_ext
+        scale = max(float(np.abs(fe).max()) if fe.size else 0.0, self.f_ext_scale)
+        return f, scale
+
+    @cached_property
+    def f_ext_scale(self) -> float:
+        return float(np.abs(self.f_ext).max()) if self.f_ext.size else 0.0
+
+    # ---------------------------------------------------------------- Hessian
+    @cached_property
+    def _element_dofs(self) -> list[np.ndarray]:
+        out = []
+        for t in self.terms:
+            nodes = t.nodes
+            dofs = (3 * nodes[:, :, None] + np.arange(3)[None, None, :]).reshape(nodes.shape[0], -1)
+            out.append(dofs)
+        return out
+
+    def pattern(self, dof_index: np.ndarray) -> _Pattern:
+        """CSR pattern for the reduced system; ``dof_index`` (3n,) maps dofs to rows, -1 to drop."""
+        key = dof_index.tobytes()
+        pat = self._patterns.get(key)
+        if pat is not None:
+            return pat
+        size = int(dof_index.max()) + 1 if dof_index.size else 0
+        rows, cols = [], []
+        for dofs in self._element_dofs:
+            r = dof_index[dofs]
+            p = dofs.shape[1]
+            rows.append(np.repeat(r, p, axis=1).ravel())
+            cols.append(np.tile(r, (1, p)).ravel())
+        rows = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+        cols = np.concatenate(cols) if cols else np.zeros(0, np.int64)
+        keep = (rows >= 0) & (cols >= 0)
+        keys = rows[keep].astype(np.int64) * max(size, 1) + cols[keep]
+        # every diagonal entry exists, so a regularising shift can always be added
+        diag = np.arange(size, dtype=np.int64) * (size + 1) if size else np.zeros(0, np.int64)
+        uniq, inverse = np.unique(np.concatenate([keys, diag]), return_inverse=True)
+        slot = inverse[: keys.size]
+        urow = uniq // max(size, 1)
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(urow, minlength=size))])
+        pat = _Pattern(slot, keep, indptr.astype(np.int64), (uniq % max(size, 1)).astype(np.int64), size)
+        self._patterns[key] = pat
+        return pat
+
+    def _element_hessian_values(self, x: np.ndarray) -> np.ndarray:
+        vals = []
+        for i, t in enumerate(self.terms):
+            if t.linear:
+                h = self._linear_hessian.get(i)
+                if h is None:
+                    h = t.element_hessian(x).ravel()
+                    self._linear_hessian[i] = h
+            else:
+                h = t.element_hessian(x).ravel()
+            vals.append(h)
+        return np.concatenate(vals) if vals else np.zeros(0)
+
+    def hessian(self, x: np.ndarray, dof_index: np.ndarray) -> sp.csr_matrix:
+        """Sparse Hessian [N/m] of the total energy restricted to the dofs with ``dof_index >= 0``."""
+        pat = self.pattern(dof_index)
+        vals = self._element_hessian_values(x)[pat.entry_keep]
+        data = np.bincount(pat.entry_slot, weights=vals, minlength=pat.indices.size)
+        return sp.csr_matrix((data, pat.indices, pat.indptr), shape=(pat.size, pat.size))
+
+    def graph_laplacian(self) -> sp.csr_matrix:
+        """(n, n) Laplacian of the graph of element connections (unit weights)."""
+        if not self.terms:
+            return sp.csr_matrix((self.n, self.n))
+        pairs = []
+        for t in self.terms:
+            nodes = t.nodes
+            for a in range(nodes.shape[1] - 1):
+                pairs.append(nodes[:, a:a + 2])
+        e = np.concatenate(pairs)
+        A = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(self.n, self.n))
+        A = (A + A.T).tocsr()
+        A.data[:] = 1.0
+        return (sp.diags(np.asarray(A.sum(axis=1)).ravel()) - A).tocsr()
+
+    def stiffness_row_sum(self, x: np.ndarray) -> np.ndarray:
+        """(n, 3) [N/m] Gershgorin bound: sum over columns of |Hessian| for every dof.
+
+        Used for Barnes's fictitious masses and for stable time-step estimates.
+        """
+        out = np.zeros(3 * self.n)
+        for i, t in enumerate(self.terms):
+            H = t.element_hessian(x)
+            rs = np.abs(H).sum(axis=2).ravel()
+            out += np.bincount(self._element_dofs[i].ravel(), weights=rs, minlength=3 * self.n)
+        return out.reshape(self.n, 3)
+
+    # ----------------------------------------------------------------- outputs
+    def reactions(self, x: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+        """(n, 3) [N] force the supports exert on the structure (zero on free dofs)."""
+        f, _ = self.forces(x)
+        return np.where(fixed, -f, 0.0)
+
+    def bar_axial_force(self, x: np.ndarray) -> np.ndarray:
+        """(m,) [N] axial force of every bar of the model (0 for inactive bars)."""
+        out = np.zeros(self.model.bar_count)
+        if self.axial is not None:
+            out[self.axial_index] = self.axial.axial_force(x)
+        return out
+
+    def bar_strain(self, x: np.ndarray) -> np.ndarray:
+        out = np.zeros(self.model.bar_count)
+        if self.axial is not None:
+            out[self.axial_index] = self.axial.strain(x)
+        return out
+
+    def hinge_bending_moment(self, x: np.ndarray) -> np.ndarray:
+        """(h,) [N m] bending moment at each hinge."""
+        return self.bending.bending_moment(x) if self.bending is not None else np.zeros(0)
+
+    def clamp_bending_moment(self, x: np.ndarray) -> np.ndarray:
+        """(c,) [N m] bending moment at each clamped end."""
+        return self.clamps.bending_moment(x) if self.clamps is not None else np.zeros(0)

@@ -1,0 +1,77 @@
+"""Axial springs: exact large-deformation Hooke's law with EA / L0.
+
+energy = k / 2 (L - L0)^2 with k = EA / L0 and L = |x_b - x_a|, so the axial
+force N = EA (L - L0) / L0 (positive in tension) is Hooke's law on the
+engineering strain for any rotation. Tension-only elements (cables) have no
+energy when L < L0.
+
+Hessian of one element, with e = (x_b - x_a)/L:
+    K = k e e^T + N / L (I - e e^T),   blocks [[K, -K], [-K, K]]
+the second part is the geometric stiffness, negative in compression.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Axial:
+    linear = False
+
+    def __init__(self, nodes: np.ndarray, rest_length: np.ndarray, EA: np.ndarray, tension_only: np.ndarray):
+        self.nodes = np.asarray(nodes, dtype=np.int64).reshape(-1, 2)
+        self.rest_length = np.asarray(rest_length, float)
+        self.k = np.asarray(EA, float) / self.rest_length
+        self.tension_only = np.asarray(tension_only, bool)
+        self.any_tension_only = bool(self.tension_only.any())
+
+    def _geometry(self, x: np.ndarray):
+        d = x[self.nodes[:, 1]] - x[self.nodes[:, 0]]
+        L = np.sqrt(np.einsum("ij,ij->i", d, d))
+        return d, L
+
+    def axial_force(self, x: np.ndarray) -> np.ndarray:
+        """(e,) [N] axial force N, positive in tension (zero for a slack cable)."""
+        _, L = self._geometry(x)
+        N = self.k * (L - self.rest_length)
+        if self.any_tension_only:
+            N = np.where(self.tension_only & (N < 0), 0.0, N)
+        return N
+
+    def strain(self, x: np.ndarray) -> np.ndarray:
+        _, L = self._geometry(x)
+        return L / self.rest_length - 1.0
+
+    def energy(self, x: np.ndarray) -> float:
+        _, L = self._geometry(x)
+        s = L - self.rest_length
+        if self.any_tension_only:
+            s = np.where(self.tension_only & (s < 0), 0.0, s)
+        return float(0.5 * np.dot(self.k, s * s))
+
+    def element_forces(self, x: np.ndarray) -> np.ndarray:
+        d, L = self._geometry(x)
+        N = self.k * (L - self.rest_length)
+        if self.any_tension_only:
+            N = np.where(self.tension_only & (N < 0), 0.0, N)
+        f = (N / L)[:, None] * d  # pulls node a towards b in tension
+        return np.stack([f, -f], axis=1)
+
+    def element_hessian(self, x: np.ndarray) -> np.ndarray:
+        d, L = self._geometry(x)
+        N = self.k * (L - self.rest_length)
+        k = self.k
+        if self.any_tension_only:
+            slack = self.tension_only & (N < 0)
+            N = np.where(slack, 0.0, N)
+            k = np.where(slack, 0.0, k)
+        e = d / L[:, None]
+        ee = e[:, :, None] * e[:, None, :]
+        g = (N / L)[:, None, None]
+        K = k[:, None, None] * ee + g * (np.eye(3)[None] - ee)
+        H = np.empty((len(L), 6, 6))
+        H[:, :3, :3] = K
+        H[:, 3:, 3:] = K
+        H[:, :3, 3:] = -K
+        H[:, 3:, :3] = -K
+        return H
