@@ -218,3 +218,4 @@ class Report:
     diverged: bool = False
     stable_dt: float | None = None
     increments: int = 1
+    stable: bool | None = None

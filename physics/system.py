@@ -139,10 +139,12 @@ class System:
         self._patterns[key] = pat
         return pat
 
-    def _element_hessian_values(self, x: np.ndarray) -> np.ndarray:
+    def _element_hessian_values(self, x: np.ndarray, geometric: str = "exact") -> np.ndarray:
         vals = []
         for i, t in enumerate(self.terms):
-            if t.linear:
+            if t is self.axial:
+                h = t.element_hessian(x, geometric).ravel()
+            elif t.linear:
                 h = self._linear_hessian.get(i)
                 if h is None:
                     h = t.element_hessian(x).ravel()
@@ -152,10 +154,14 @@ class System:
             vals.append(h)
         return np.concatenate(vals) if vals else np.zeros(0)
 
-    def hessian(self, x: np.ndarray, dof_index: np.ndarray) -> sp.csr_matrix:
-        """Sparse Hessian [N/m] of the total energy restricted to the dofs with ``dof_index >= 0``."""
+    def hessian(self, x: np.ndarray, dof_index: np.ndarray, geometric: str = "exact") -> sp.csr_matrix:
+        """Sparse Hessian [N/m] of the total energy restricted to the dofs with ``dof_index >= 0``.
+
+        geometric: "exact", or "tension"/"none" to drop (part of) the axial
+        geometric stiffness (see physics.terms.axial).
+        """
         pat = self.pattern(dof_index)
-        vals = self._element_hessian_values(x)[pat.entry_keep]
+        vals = self._element_hessian_values(x, geometric)[pat.entry_keep]
         data = np.bincount(pat.entry_slot, weights=vals, minlength=pat.indices.size)
         return sp.csr_matrix((data, pat.indices, pat.indptr), shape=(pat.size, pat.size))
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+from scipy.sparse.linalg import splu
 
 from ..model import Model
 from ..state import Loads, Report, State, Supports
@@ -50,7 +51,13 @@ class NewtonSettings(Settings):
     """Static Newton: sparse Hessian, line search, inertia-controlled shift, increment cut-back.
 
     max_cutbacks: how many times a failed increment may be halved.
-    chord_steps: extra corrections per iteration that re-use the factorisation.
+    second_order: give each line-search point a second-order correction (see newton._corrected_search).
+    geometric_stiffness: "auto" uses the Gauss-Newton matrix (no axial geometric
+        stiffness) for scenes with bending while the residual is above
+        ``exact_hessian_below``, then the exact Hessian; or "exact", "tension", "none".
+    check_stability: at convergence, count negative eigenvalues of the exact
+        Hessian (its inertia); an unstable equilibrium is left downhill along
+        the most negative curvature direction up to ``max_escapes`` times.
     previous_loads: loads in force before this solve, so a failed increment
         can ramp loads as well as prescribed displacements.
     """
@@ -58,7 +65,11 @@ class NewtonSettings(Settings):
     max_iter: int = 100
     max_cutbacks: int = 12
     max_increments: int = 400
-    chord_steps: int = 2
+    second_order: bool = True
+    geometric_stiffness: str = "auto"
+    exact_hessian_below: float = 1e-4
+    check_stability: bool = True
+    max_escapes: int = 3
     previous_loads: Loads | None = None
 
 
@@ -67,9 +78,9 @@ class DynamicRelaxationSettings(Settings):
     """Dynamic relaxation with kinetic damping (Barnes 1999).
 
     dt: fictitious time step (any positive value: masses scale with dt^2).
-    mass_factor: fictitious mass m_i = mass_factor * dt^2 / 2 * sum_j |K_ij|;
-        1 is the stability limit by Gershgorin's theorem, >1 adds margin, <1 is
-        unstable.
+    mass_factor: fictitious mass m_i = mass_factor * dt^2 / 4 * sum_j |K_ij|;
+        1 is the stability limit by Gershgorin's theorem, 2 is Barnes's rule,
+        below 1 the integration may diverge.
     mass_update_every: recompute the masses from the current stiffness at
         kinetic energy peaks at most every this many steps.
     """
@@ -77,7 +88,7 @@ class DynamicRelaxationSettings(Settings):
     max_iter: int = 200_000
     tol: float = 1e-6
     dt: float = 1.0
-    mass_factor: float = 1.1
+    mass_factor: float = 2.0
     mass_update_every: int = 200
 
 
@@ -178,6 +189,33 @@ def strain_guard(system: System, x: np.ndarray, limit: float = 2.0) -> str | Non
         if worst > limit:
             return f"axial strain reached {worst:.3g} (limit {limit:g}): the structure blew up"
     return None
+
+
+def harmonic_spread(system: System, prob: Problem, x: np.ndarray, xt: np.ndarray) -> np.ndarray:
+    """Spread a jump of the prescribed dofs (from x to xt) into the structure.
+
+    Every free node moves by the average of its neighbours' moves (a
+    graph-Laplacian solve per axis), so a support pushed by more than a
+    segment length compresses the rod evenly instead of inverting the
+    segment next to it. Parts not connected to a support along an axis stay.
+    """
+    jump = xt - x
+    if not np.any(jump):
+        return xt
+    L = system.graph_laplacian()
+    out = xt.copy()
+    for k in range(3):
+        if not np.any(jump[:, k]):
+            continue
+        free = ~prob.fixed[:, k]
+        if not free.any():
+            continue
+        rhs = -(L[free][:, ~free] @ jump[~free, k])
+        try:
+            out[free, k] += splu(L[free][:, free].tocsc()).solve(rhs)
+        except RuntimeError:  # singular: a free part connected to no support along k
+            pass
+    return out
 
 
 def stable_time_step(row_sum: np.ndarray, mass: np.ndarray, damping: float = 0.0) -> float:

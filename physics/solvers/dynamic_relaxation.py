@@ -22,7 +22,7 @@ import numpy as np
 from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
-from .common import Clock, DynamicRelaxationSettings, initial_position, prepare
+from .common import Clock, DynamicRelaxationSettings, harmonic_spread, initial_position, prepare
 from .explicit import DivergenceGuard
 
 
@@ -39,7 +39,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     x = initial_position(model, state)
     system = System(model, supports, loads)
     prob = prepare(model, supports, loads, x, settings, system)
-    x = prob.apply_targets(x)
+    x = harmonic_spread(system, prob, x, prob.apply_targets(x))
     fixed = prob.fixed
     dt = float(settings.dt)
     m = fictitious_mass(system, x, dt, settings.mass_factor)

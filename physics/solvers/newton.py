@@ -30,12 +30,12 @@ from scipy.sparse.linalg import splu
 from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
-from .common import Clock, NewtonSettings, initial_position, prepare, strain_guard
+from .common import Clock, NewtonSettings, harmonic_spread, initial_position, prepare, strain_guard
 
 
 def _factor(H: sp.csr_matrix, mu: float, D: np.ndarray):
     """Factor H + mu diag(D); returns (lu, number of non-positive pivots) or (None, -1) if singular."""
-    A = H if mu == 0 else H + sp.diags(mu * D)
+    A = H if mu == 0 or D is None else H + sp.diags(mu * D)
     try:
         lu = splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                   options={"SymmetricMode": True})
@@ -47,62 +47,128 @@ def _factor(H: sp.csr_matrix, mu: float, D: np.ndarray):
     return lu, int(np.count_nonzero(d <= 0))
 
 
-def _harmonic_predictor(system: System, prob, x: np.ndarray, xt: np.ndarray) -> np.ndarray:
-    """Spread a jump of the prescribed nodes into the structure by harmonic extension.
+def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, steps: int = 3) -> np.ndarray:
+    """Spread a jump of the prescribed dofs into the structure.
 
-    Every free node moves by the average of its neighbours' moves (a graph
-    Laplacian solve over bars, hinges and links), so a support pushed by more
-    than a segment length compresses the whole rod evenly instead of
-    inverting the segment next to it. A linear-elastic predictor would not
-    do: for a nearly straight rod it linearises inextensibility and throws
-    the rod far sideways.
+    1. Harmonic extension (``common.harmonic_spread``).
+    2. A few steps with the Hessian of the last equilibrium (positive definite
+       there), each scaled by the minimum of the energy over a geometric
+       range of step lengths. For a nearly straight rod pushed together this
+       finds the buckling mode and its amplitude, which grows like the square
+       root of the shortening where a linear predictor would throw the rod
+       far sideways.
     """
-    jump = xt - x
-    if not np.any(jump):
+    if not np.any(xt != x):
         return xt
-    L = system.graph_laplacian()
-    out = xt.copy()
-    for k in range(3):
-        if not np.any(jump[:, k]):
-            continue
-        free = ~prob.fixed[:, k]
-        if not free.any():
-            continue
-        rhs = -(L[free][:, ~free] @ jump[~free, k])
-        try:
-            out[free, k] += splu(L[free][:, free].tocsc()).solve(rhs)
-        except RuntimeError:  # a free part connected to no support along k: leave it
-            pass
+    out = harmonic_spread(system, prob, x, xt)
+    H = system.hessian(x, prob.dof_index)
+    D = np.abs(H.diagonal())
+    D[D == 0] = D.max() if D.max() > 0 else 1.0
+    mu, lu = 0.0, None
+    for _ in range(40):
+        lu, neg = _factor(H, mu, D)
+        if lu is not None and neg == 0:
+            break
+        mu = max(4.0 * mu, 1e-8)
+    if lu is None:
+        return out
+    free = prob.free_flat
+    best_E = system.energy(out)
+    betas = 2.0 ** -np.arange(0, 30)
+    for _ in range(steps):
+        f, _ = system.forces(out)
+        d = lu.solve(f.reshape(-1)[free])
+        base = out.reshape(-1)
+        improved = False
+        for beta in betas:
+            cand = base.copy()
+            cand[free] += beta * d
+            cand = cand.reshape(out.shape)
+            E = system.energy(cand)
+            if np.isfinite(E) and E < best_E:
+                best, best_E, improved = cand, E, True
+        if not improved:
+            break
+        out = best
     return out
 
 
-def _chord_corrections(system: System, prob, x: np.ndarray, lu, E: float, tol_E: float, steps: int) -> np.ndarray:
-    """Shamanskii chord steps: re-use the factorisation for up to ``steps`` more corrections.
+def _corrected_search(system: System, xf: np.ndarray, free: np.ndarray, dx: np.ndarray, lu, E0: float,
+                      slope: float, tol_E: float, shape, second_order: bool) -> tuple:
+    """Backtracking (Armijo) search along dx, each trial point given a second-order correction.
 
     A Newton step rotates segments linearly, which stretches them to second
-    order; with a large E A / E I that stretch dominates the next residual.
-    A chord step with the same factors removes most of it for one force
-    evaluation and a back-substitution. Kept only while energy decreases.
+    order; with E A L^2 / E I up to 1e8 that stretch, not bending, limits the
+    step. At a trial point ``x + a dx`` the force left over is, to second
+    order, ``(1 - a) f + a^2 q`` with q from the stretch; solving with the same
+    factors and removing the linear part gives the correction ``a^2 H^-1 q``,
+    which pulls the point back onto constant lengths (a second-order
+    correction as in SQP; Nocedal & Wright, Numerical Optimization, 18.3): a
+    rotation by theta then stretches by O(theta^4) instead of O(theta^2).
+    The correction is used only while it is smaller than the step itself.
     """
+    alpha = 1.0
+    for _ in range(40):
+        xa = xf.copy()
+        xa[free] += alpha * dx
+        xa = xa.reshape(shape)
+        candidates = []
+        if second_order:
+            fa, _ = system.forces(xa)
+            corr = lu.solve(fa.reshape(-1)[free]) - (1.0 - alpha) * dx
+            if np.all(np.isfinite(corr)) and np.abs(corr).max() <= alpha * np.abs(dx).max():
+                xc = xa.reshape(-1).copy()
+                xc[free] += corr
+                candidates.append(xc.reshape(shape))
+        candidates.append(xa)
+        bound = E0 - 1e-4 * alpha * slope + tol_E
+        for xn in candidates:
+            E1 = system.energy(xn)
+            if np.isfinite(E1) and E1 <= bound:
+                return xn, E1, alpha
+        alpha *= 0.5
+    return None, E0, 0.0
+
+
+def _negative_curvature_direction(H: sp.csr_matrix) -> np.ndarray | None:
+    """Unit eigenvector of the most negative eigenvalue of H, or None."""
+    try:
+        from scipy.sparse.linalg import eigsh
+        vals, vecs = eigsh(H, k=1, which="SA", tol=1e-6, maxiter=5000)
+    except Exception:  # ARPACK did not converge: no escape direction
+        return None
+    if vals[0] >= 0:
+        return None
+    v = vecs[:, 0]
+    return v / np.abs(v).max()
+
+
+def _escape(system: System, prob, x: np.ndarray, H: sp.csr_matrix, span: float) -> np.ndarray | None:
+    """Leave an unstable equilibrium downhill along the most negative curvature direction."""
+    v = _negative_curvature_direction(H)
+    if v is None:
+        return None
     free = prob.free_flat
-    for _ in range(steps):
-        f, _ = system.forces(x)
-        dx = lu.solve(f.reshape(-1)[free])
-        xn = x.reshape(-1).copy()
-        xn[free] += dx
-        xn = xn.reshape(x.shape)
-        En = system.energy(xn)
-        if not (np.isfinite(En) and En <= E + tol_E):
-            break
-        x, E = xn, En
-    return x
+    E0 = system.energy(x)
+    best, best_E = None, E0
+    for sign in (1.0, -1.0):
+        for a in span * 2.0 ** -np.arange(2, 30):
+            xn = x.reshape(-1).copy()
+            xn[free] += sign * a * v
+            xn = xn.reshape(x.shape)
+            E = system.energy(xn)
+            if E < best_E:
+                best, best_E = xn, E
+    return best
 
 
 def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist: list, it0: int,
              step_cap: float):
-    """Newton iterations at fixed targets. Returns (ok, x, iterations, residual, reason)."""
+    """Newton iterations at fixed targets. Returns (ok, x, iterations, residual, reason, stable)."""
     free = prob.free_flat
     mu = 0.0
+    escapes = 0
+    gauss_newton = settings.geometric_stiffness == "auto" and system.bending is not None
     for it in range(settings.max_iter):
         f, scale = system.forces(x)
         res = prob.residual(f, scale)
@@ -110,12 +176,29 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         if settings.observer is not None and settings.record_every and (it0 + it) % settings.record_every == 0:
             settings.observer(it0 + it, x, res)
         if res <= settings.tol:
-            return True, x, it, res, "converged"
+            if not settings.check_stability:
+                return True, x, it, res, "converged", None
+            H = system.hessian(x, prob.dof_index)
+            lu, neg = _factor(H, 0.0, None)
+            if lu is not None and neg == 0:
+                return True, x, it, res, "converged", True
+            if escapes >= settings.max_escapes:
+                return True, x, it, res, "converged", False
+            xe = _escape(system, prob, x, H, step_cap)
+            escapes += 1
+            if xe is None:
+                return True, x, it, res, "converged", False
+            x = xe
+            continue
         guard = strain_guard(system, x)
         if guard:
-            return False, x, it, res, f"diverged: {guard}"
+            return False, x, it, res, f"diverged: {guard}", None
         r = f.reshape(-1)[free]
-        H = system.hessian(x, prob.dof_index)
+        if settings.geometric_stiffness == "auto":
+            mode = "none" if gauss_newton and res > settings.exact_hessian_below else "exact"
+        else:
+            mode = settings.geometric_stiffness
+        H = system.hessian(x, prob.dof_index, mode)
         D = np.abs(H.diagonal())
         D[D == 0] = D.max() if D.max() > 0 else 1.0
         mu = mu / 4.0 if mu > 1e-10 else 0.0
@@ -126,7 +209,7 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
             lu, neg = _factor(H, mu, D)
             tries += 1
         if lu is None or neg > 0:
-            return False, x, it, res, "failed: no positive definite shift of the Hessian found"
+            return False, x, it, res, "failed: no positive definite shift of the Hessian found", None
         dx = lu.solve(r)
         big = float(np.abs(dx).max())
         if big > step_cap:
@@ -134,23 +217,14 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         slope = float(r @ dx)
         E0 = system.energy(x)
         tol_E = 1e-12 * (abs(system.internal_energy(x)) + abs(float(np.vdot(system.f_ext, x)))) + 1e-300
-        alpha, accepted = 1.0, False
-        xf = x.reshape(-1)
-        for _ in range(40):
-            xn = xf.copy()
-            xn[free] += alpha * dx
-            xn = xn.reshape(x.shape)
-            E1 = system.energy(xn)
-            if np.isfinite(E1) and E1 <= E0 - 1e-4 * alpha * slope + tol_E:
-                accepted = True
-                break
-            alpha *= 0.5
-        if not accepted:
-            return False, x, it, res, "failed: the line search found no decrease of energy"
-        x = _chord_corrections(system, prob, xn, lu, E1, tol_E, settings.chord_steps)
+        xn, E1, alpha = _corrected_search(system, x.reshape(-1), free, dx, lu, E0, slope, tol_E, x.shape,
+                                          settings.second_order)
+        if xn is None:
+            return False, x, it, res, "failed: the line search found no decrease of energy", None
+        x = xn
     f, scale = system.forces(x)
     res = prob.residual(f, scale)
-    return res <= settings.tol, x, settings.max_iter, res, "iteration limit"
+    return res <= settings.tol, x, settings.max_iter, res, "iteration limit", None
 
 
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
@@ -177,6 +251,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     reason = ""
     res = float("nan")
     converged = False
+    stable = None
     while True:
         s_try = min(1.0, s_done + step)
         xt = x.copy()
@@ -184,9 +259,9 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             xt += (s_try - s_done) / (s_done - s_prev) * (x - x_prev)
         xt[fixed] = start + s_try * (end - start)
         if x_prev is None or s_done <= s_prev:
-            xt = _harmonic_predictor(system, prob, x, xt)
+            xt = _predictor(system, prob, x, xt)
         system.f_ext = f_old + s_try * (f_new - f_old) if ramp_loads else f_new
-        ok, xn, its, res, why = _iterate(system, prob, xt, settings, hist, iterations, step_cap)
+        ok, xn, its, res, why, stable = _iterate(system, prob, xt, settings, hist, iterations, step_cap)
         iterations += its
         if ok:
             increments += 1
@@ -215,9 +290,12 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
         reason = (f"converged: residual {final_res:.2e} <= tol {settings.tol:.0e} after {iterations} iterations "
                   f"in {increments} increment{'s' if increments != 1 else ''}"
                   + (f" ({cutbacks} cut-backs)" if cutbacks else ""))
+        if stable is False:
+            reason += ("; UNSTABLE equilibrium: the Hessian has negative eigenvalues (a straight compressed "
+                       "member? give an imperfection to set the buckling direction)")
     if settings.observer is not None:
         settings.observer(iterations, x, final_res)
     report = Report(solver="newton", converged=converged, reason=reason, iterations=iterations,
                     residual=final_res, wall_s=clock.elapsed, history={"residual": np.asarray(hist)},
-                    diverged=reason.startswith("diverged"), increments=increments)
+                    diverged=reason.startswith("diverged"), increments=increments, stable=stable)
     return State(position=x, velocity=np.zeros_like(x)), report

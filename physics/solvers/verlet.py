@@ -16,7 +16,7 @@ import numpy as np
 from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
-from .common import Clock, VerletSettings, initial_position, prepare, stable_time_step
+from .common import Clock, VerletSettings, harmonic_spread, initial_position, prepare, stable_time_step
 from .explicit import DivergenceGuard
 
 
@@ -27,7 +27,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     x = initial_position(model, state)
     system = System(model, supports, loads)
     prob = prepare(model, supports, loads, x, settings, system)
-    x = prob.apply_targets(x)
+    x = harmonic_spread(system, prob, x, prob.apply_targets(x))
     fixed = prob.fixed
     mass = model.node_mass.copy()
     positive = mass[mass > 0]

@@ -8,6 +8,11 @@ energy when L < L0.
 Hessian of one element, with e = (x_b - x_a)/L:
     K = k e e^T + N / L (I - e e^T),   blocks [[K, -K], [-K, K]]
 the second part is the geometric stiffness, negative in compression.
+
+Far from equilibrium the geometric part of the Hessian is dominated by
+spurious axial forces from over-stretched segments and misleads Newton's
+method; ``element_hessian(x, geometric="none")`` gives the Gauss-Newton
+matrix used by the static solver in its first iterations.
 """
 
 from __future__ import annotations
@@ -57,7 +62,13 @@ class Axial:
         f = (N / L)[:, None] * d  # pulls node a towards b in tension
         return np.stack([f, -f], axis=1)
 
-    def element_hessian(self, x: np.ndarray) -> np.ndarray:
+    def element_hessian(self, x: np.ndarray, geometric: str = "exact") -> np.ndarray:
+        """(e, 6, 6) Hessian blocks.
+
+        geometric: "exact" (the true Hessian), "tension" (the geometric part
+        only where N > 0), or "none" (material stiffness only: the
+        Gauss-Newton matrix of the least-squares energy sum k/2 (L - L0)^2).
+        """
         d, L = self._geometry(x)
         N = self.k * (L - self.rest_length)
         k = self.k
@@ -67,6 +78,12 @@ class Axial:
             k = np.where(slack, 0.0, k)
         e = d / L[:, None]
         ee = e[:, :, None] * e[:, None, :]
+        if geometric == "tension":
+            N = np.maximum(N, 0.0)
+        elif geometric == "none":
+            N = np.zeros_like(N)
+        elif geometric != "exact":
+            raise ValueError(f"unknown geometric stiffness mode {geometric!r}")
         g = (N / L)[:, None, None]
         K = k[:, None, None] * ee + g * (np.eye(3)[None] - ee)
         H = np.empty((len(L), 6, 6))
