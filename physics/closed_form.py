@@ -184,6 +184,10 @@ def pinned_elastica(chord_ratio: float) -> PinnedElastica:
     Returns
     -------
     PinnedElastica
+
+    Reference values: chord 0.7 -> rise 0.314313, end rotation 64.888 deg,
+    ``P L^2/EI = 11.6530`` (k = 0.536477); chord 0 -> k = 0.908909, end
+    rotation 130.710 deg, ``P L^2/EI = 21.5491``, rise 0.391594.
     """
     c = float(chord_ratio)
     if not (-1.0 < c <= 1.0):
