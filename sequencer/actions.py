@@ -1,0 +1,591 @@
+"""Stage actions: an explicit registry of small objects that change the scene.
+
+Every action is a validated scenario mapping (``action: NAME`` plus its
+fields) with one method, ``apply(ctx, s) -> ctx``: it returns a new
+:class:`Context` (model, supports, loads, start positions, named entities)
+and never changes the one it is given. ``s`` in (0, 1] is how far through
+the stage's increments the run is; an action with ``increments: N`` (move,
+cable, set_length) reaches its target at ``s = 1`` and the others ignore
+``s``. A stage is solved in ``max(increments)`` increments; in each, all of
+its actions are applied in order to the context at the start of the stage,
+so a stage can be replayed exactly without solving (which is how ``--resume``
+rebuilds the scene).
+
+Node selectors refer to the geometry as built (see :mod:`sequencer.node_selectors`).
+The registry is :data:`ACTIONS`; an unknown action name is refused with the
+list of valid names and the closest match.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Annotated, ClassVar, Literal
+
+import numpy as np
+from pydantic import AfterValidator, Field, model_validator
+
+from physics import Loads, Material, Model, Section, Supports, imperfection
+
+from .errors import FieldError, unknown
+from .fields import Finite, Name, Pos, Selector, Strict, Vec3
+from .node_selectors import Resolver
+
+def _unique_axes(v: str) -> str:
+    if len(set(v)) != len(v):
+        raise ValueError(f"axes {v!r} repeats a letter")
+    return v
+
+
+Axes = Annotated[str, Field(pattern=r"^[xyz]{1,3}$"), AfterValidator(_unique_axes)]
+"""Axes as letters, e.g. "xyz" (all), "z", "xy"; each letter at most once."""
+
+RIGID_JOIN_FACTOR = 10.0
+"""EA of the bars that lock a rigid join, as a multiple of the stiffest rod segment at the joined nodes."""
+
+
+@dataclass(frozen=True)
+class Entity:
+    """Something named that a later ``remove`` or ``set_length`` can refer to."""
+
+    kind: str  # "bar", "cable", "join", "support", "load"
+    bars: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    links: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    axes: str | None = None
+
+
+@dataclass(frozen=True)
+class Context:
+    """What actions read and return: the scene at one point of a stage."""
+
+    model: Model
+    supports: Supports
+    loads: Loads
+    position: np.ndarray
+    """(n, 3) [m] positions the next solve starts from."""
+    resolver: Resolver
+    materials: dict[str, Material]
+    sections: dict[str, Section]
+    entities: dict[str, Entity]
+
+    def with_entity(self, name: str | None, entity: Entity, fieldname: str = "name") -> "Context":
+        if name is None:
+            return self
+        if name in self.entities:
+            raise FieldError(fieldname, f"the name {name!r} is already used by a {self.entities[name].kind}")
+        return replace(self, entities={**self.entities, name: entity})
+
+    def material(self, name: str, fieldname: str = "material") -> Material:
+        if name not in self.materials:
+            raise FieldError(fieldname, unknown("material", name, self.materials))
+        return self.materials[name]
+
+    def section(self, name: str, fieldname: str = "section") -> Section:
+        if name not in self.sections:
+            raise FieldError(fieldname, unknown("section", name, self.sections))
+        return self.sections[name]
+
+
+class Action(Strict):
+    """Base of all actions."""
+
+    incremental: ClassVar[bool] = False
+
+    @property
+    def steps(self) -> int:
+        return int(getattr(self, "increments", 1))
+
+    def apply(self, ctx: Context, s: float) -> Context:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+def _pairs(ctx: Context, a, b) -> tuple[np.ndarray, np.ndarray]:
+    na, nb = ctx.resolver.nodes(a, "a"), ctx.resolver.nodes(b, "b")
+    if na.size != nb.size:
+        if nb.size == 1:
+            nb = np.repeat(nb, na.size)
+        elif na.size == 1:
+            na = np.repeat(na, nb.size)
+        else:
+            raise FieldError("b", f"'a' picks {na.size} nodes and 'b' picks {nb.size}: they must pick the same "
+                                  f"number (element k joins a[k] to b[k]) or one of them a single node")
+    same = np.flatnonzero(na == nb)
+    if same.size:
+        raise FieldError("b", f"pair {int(same[0])} joins node {int(na[same[0]])} to itself")
+    return na, nb
+
+
+def rotation_matrix(axis, angle_deg: float) -> np.ndarray:
+    """Rodrigues' rotation about ``axis`` by ``angle_deg`` degrees (right-hand rule)."""
+    k = np.asarray(axis, float)
+    k = k / np.linalg.norm(k)
+    a = math.radians(angle_deg)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(a) * K + (1 - math.cos(a)) * (K @ K)
+
+
+# ---------------------------------------------------------------- supports
+class Pin(Action):
+    """Fix some or all axes of nodes where they are now (a pin, or a roller with fewer axes).
+
+    ```yaml
+    - action: pin
+      nodes: [strip.start, strip.end]
+      axes: xyz          # default; "z" alone is a roller free to slide in x and y
+      at: [0, 0, 0]      # optional: pin at this position instead of where the node is
+      name: feet         # optional: lets a later `remove` release exactly this support
+    ```
+    """
+
+    action: Literal["pin"] = "pin"
+    nodes: Selector
+    axes: Axes = "xyz"
+    at: Vec3 | None = None
+    name: Name | None = None
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        n = ctx.resolver.nodes(self.nodes, "nodes")
+        pos = np.asarray(self.at, float) if self.at is not None else ctx.position[n]
+        sup = ctx.supports.pin(n, self.axes, pos)
+        return replace(ctx, supports=sup).with_entity(self.name, Entity("support", nodes=n, axes=self.axes))
+
+
+class Clamp(Action):
+    """Clamp rod ends: pin all axes and fix the end tangent (Supports.clamp).
+
+    ```yaml
+    - action: clamp
+      nodes: arch.start        # rod end nodes only
+      tangent: [1, 0, 1]       # optional direction into the rod; default: its current direction
+      at: [0, 0, 0]            # optional position; default: where the node is
+      name: left-clamp
+    ```
+    """
+
+    action: Literal["clamp"] = "clamp"
+    nodes: Selector
+    tangent: Vec3 | None = None
+    at: Vec3 | None = None
+    name: Name | None = None
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        n = ctx.resolver.nodes(self.nodes, "nodes")
+        if self.tangent is not None and not np.any(self.tangent):
+            raise FieldError("tangent", "the tangent must be a non-zero vector")
+        sup = ctx.supports
+        for node in n:  # build-time loop over a few clamped ends
+            try:
+                nb = ctx.model.rod_end_clamp(int(node))[0]
+            except ValueError as e:
+                raise FieldError("nodes", str(e)) from None
+            t = np.asarray(self.tangent, float) if self.tangent is not None else ctx.position[nb] - ctx.position[node]
+            pos = np.asarray(self.at, float) if self.at is not None else ctx.position[node]
+            sup = sup.clamp(ctx.model, int(node), tangent=t, position=pos)
+        return replace(ctx, supports=sup).with_entity(self.name, Entity("support", nodes=n, axes=None))
+
+
+class Release(Action):
+    """Free some or all axes of supported nodes (releasing all axes also drops clamps there).
+
+    ```yaml
+    - action: release
+      nodes: temporary-props   # or "all"
+      axes: z                  # default: all axes
+    ```
+    """
+
+    action: Literal["release"] = "release"
+    nodes: Selector
+    axes: Axes | None = None
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        n = ctx.resolver.nodes(self.nodes, "nodes")
+        return replace(ctx, supports=ctx.supports.release(n, self.axes))
+
+
+class Rotation(Strict):
+    axis: Vec3
+    angle: Finite
+    """[deg], right-hand rule about ``axis``."""
+    centre: Vec3 | None = None
+    """Default: the centroid of the moved nodes' targets."""
+
+    @model_validator(mode="after")
+    def _axis(self):
+        if not any(self.axis):
+            raise ValueError("rotate.axis must be a non-zero vector")
+        return self
+
+
+class Move(Action):
+    """Move pinned nodes: a translation, a target position, or a rotation, in increments.
+
+    Each increment is solved to equilibrium and recorded. Only fixed axes move,
+    so every moved node must be pinned (at least along the direction it moves).
+
+    ```yaml
+    - action: move
+      nodes: strip.end
+      by: [-0.5, 0, 0]         # or  to: [1.5, 0, 0]  (moves the nodes' centroid there)
+                               # or  rotate: {axis: [0, 1, 0], angle: 30, centre: [2, 0, 0]}
+      increments: 10
+    ```
+    """
+
+    action: Literal["move"] = "move"
+    incremental: ClassVar[bool] = True
+    nodes: Selector
+    by: Vec3 | None = None
+    to: Vec3 | None = None
+    rotate: Rotation | None = None
+    increments: Annotated[int, Field(ge=1, le=10_000)] = 1
+
+    @model_validator(mode="after")
+    def _one(self):
+        given = [k for k in ("by", "to", "rotate") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of 'by', 'to' or 'rotate' (got {given or 'none'})")
+        return self
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        n = ctx.resolver.nodes(self.nodes, "nodes")
+        fixed = ctx.supports.fixed[n]
+        loose = n[~fixed.any(axis=1)]
+        if loose.size:
+            raise FieldError("nodes", f"node {int(loose[0])} is not pinned ({loose.size} of {n.size} selected nodes "
+                                      f"are free); pin it before moving it")
+        target = ctx.supports.target[n]
+        if self.rotate is not None:
+            if not fixed.all():
+                raise FieldError("nodes", "a rotation moves nodes along every axis: pin all axes of the moved nodes")
+            c = np.asarray(self.rotate.centre, float) if self.rotate.centre is not None else target.mean(axis=0)
+            R = rotation_matrix(self.rotate.axis, s * self.rotate.angle)
+            return replace(ctx, supports=ctx.supports.moved(n, rotation=R, centre=c))
+        t = np.asarray(self.by, float) if self.by is not None else np.asarray(self.to, float) - target.mean(axis=0)
+        if self.to is not None and n.size == 1:
+            t = np.where(fixed[0], t, 0.0)  # a roller moved "to" a point moves only along its fixed axes
+        need = np.abs(t) > 0
+        bad = np.flatnonzero((need[None, :] & ~fixed).any(axis=1))
+        if bad.size:
+            axes = "".join("xyz"[k] for k in range(3) if need[k] and not fixed[bad[0], k])
+            raise FieldError("nodes", f"node {int(n[bad[0]])} is not pinned along {axes}: pin that axis before "
+                                      f"moving the node along it")
+        return replace(ctx, supports=ctx.supports.moved(n, translation=s * t))
+
+
+# ------------------------------------------------------------------- loads
+class SelfWeight(Action):
+    """Switch self-weight (gravity on the lumped masses) on or off.
+
+    ```yaml
+    - action: self_weight
+      on: true                 # default
+      g: [0, 0, -9.81]         # default [m/s2]
+    ```
+    """
+
+    action: Literal["self_weight"] = "self_weight"
+    on: bool = True
+    g: Vec3 = (0.0, 0.0, -9.81)
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        return replace(ctx, loads=ctx.loads.with_gravity(self.g if self.on else (0.0, 0.0, 0.0)))
+
+
+class Load(Action):
+    """Point forces on nodes [N per node]: add to, set, or remove the forces there.
+
+    ```yaml
+    - action: load
+      nodes: arch@0.5
+      force: [0, 0, -200]      # per node [N]
+      mode: add                # add (default) | set | remove (force not needed)
+      name: crown-load         # optional, for a later remove
+    ```
+    """
+
+    action: Literal["load"] = "load"
+    nodes: Selector
+    force: Vec3 | None = None
+    mode: Literal["add", "set", "remove"] = "add"
+    name: Name | None = None
+
+    @model_validator(mode="after")
+    def _force(self):
+        if self.mode != "remove" and self.force is None:
+            raise ValueError(f"mode {self.mode!r} needs a force [fx, fy, fz]")
+        return self
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        n = ctx.resolver.nodes(self.nodes, "nodes")
+        loads = ctx.loads.with_force(n, self.force if self.force is not None else 0.0, self.mode)
+        return replace(ctx, loads=loads).with_entity(self.name, Entity("load", nodes=n))
+
+
+# --------------------------------------------------------------- elements
+class Join(Action):
+    """Couple nodes of different rods: a pin joint (penalty link) or a rigid joint.
+
+    Give explicit pairs with ``a`` and ``b`` (same number of nodes), or
+    ``nodes`` plus ``within``: every pair of selected nodes on different rods
+    closer than ``within`` [m] (as built) is joined. ``type: rigid`` adds
+    stiff bars between the neighbours of the joined nodes, locking their
+    relative rotation.
+
+    ```yaml
+    - action: join
+      a: strip_0.end
+      b: strip_1.start
+      type: pinned             # pinned (default) | rigid
+      name: splice
+    - action: join
+      nodes: all
+      within: 0.001
+    ```
+    """
+
+    action: Literal["join"] = "join"
+    a: Selector | None = None
+    b: Selector | None = None
+    nodes: Selector | None = None
+    within: Pos | None = None
+    type: Literal["pinned", "rigid"] = "pinned"
+    name: Name | None = None
+
+    @model_validator(mode="after")
+    def _form(self):
+        pairs = self.a is not None and self.b is not None
+        near = self.nodes is not None and self.within is not None
+        if pairs == near or (self.a is None) != (self.b is None) or (self.nodes is None) != (self.within is None):
+            raise ValueError("give either 'a' and 'b' (explicit pairs) or 'nodes' and 'within' (coincident nodes)")
+        return self
+
+    def _node_pairs(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        if self.a is not None:
+            return _pairs(ctx, self.a, self.b)
+        from scipy.spatial import cKDTree
+
+        n = ctx.resolver.nodes(self.nodes, "nodes")
+        rod_of = _node_rod(ctx.model)
+        pairs = cKDTree(ctx.model.node_position0[n]).query_pairs(self.within, output_type="ndarray")
+        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs.reshape(0, 2)
+        a, b = n[pairs[:, 0]], n[pairs[:, 1]]
+        keep = rod_of[a] != rod_of[b]
+        if not keep.any():
+            raise FieldError("within", f"no two selected nodes of different rods lie within {self.within:g} m")
+        return a[keep], b[keep]
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        a, b = self._node_pairs(ctx)
+        model, links = ctx.model.with_links(np.column_stack([a, b]))
+        bars = np.zeros(0, np.int64)
+        if self.type == "rigid":
+            model, bars = _rigid_bars(model, ctx.position, a, b)
+        return replace(ctx, model=model).with_entity(self.name, Entity("join", bars=bars, links=links))
+
+
+def _node_rod(model: Model) -> np.ndarray:
+    """(n,) rod of each node (-1 if none; the last rod for shared nodes)."""
+    out = np.full(model.node_count, -1, np.int64)
+    for r, nodes in enumerate(model.rod_node_list):
+        out[nodes] = r
+    return out
+
+
+def _rod_neighbours(model: Model, node: int) -> list[int]:
+    out: list[int] = []
+    for r, nodes in enumerate(model.rod_node_list):
+        hit = np.flatnonzero(nodes == node)
+        for i in hit:
+            for j in (i - 1, i + 1):
+                if 0 <= j < len(nodes):
+                    out.append(int(nodes[j]))
+                elif model.rod_closed[r]:
+                    out.append(int(nodes[j % len(nodes)]))
+    return out
+
+
+def _rigid_bars(model: Model, x: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[Model, np.ndarray]:
+    """Stiff bars between the rod neighbours of each joined pair: together with the link they lock rotation."""
+    pairs, EA, area = [], [], []
+    seg_EA, seg_A = np.zeros(model.node_count), np.zeros(model.node_count)
+    rod_bars = model.bar_rod >= 0
+    np.maximum.at(seg_EA, model.bar_nodes[rod_bars].ravel(), np.repeat(model.bar_EA[rod_bars], 2))
+    np.maximum.at(seg_A, model.bar_nodes[rod_bars].ravel(), np.repeat(model.bar_area[rod_bars], 2))
+    for i, j in zip(a, b):  # build-time loop over joints
+        na, nb = _rod_neighbours(model, int(i)) + [int(i)], _rod_neighbours(model, int(j)) + [int(j)]
+        for p in na:
+            for q in nb:
+                if (p, q) in ((int(i), int(j)),) or p == q:
+                    continue
+                if np.linalg.norm(x[p] - x[q]) > 1e-9:
+                    pairs.append((p, q))
+                    EA.append(RIGID_JOIN_FACTOR * max(seg_EA[int(i)], seg_EA[int(j)], 1e-300))
+                    area.append(max(seg_A[int(i)], seg_A[int(j)], 1e-300))
+    if not pairs:
+        return model, np.zeros(0, np.int64)
+    nodes = np.asarray(pairs, np.int64)
+    L = np.linalg.norm(x[nodes[:, 1]] - x[nodes[:, 0]], axis=1)
+    return model.with_bars(nodes, L, np.asarray(EA), np.asarray(area), np.zeros(len(L), bool),
+                           names=["rigid-join"] * len(L))
+
+
+class Cable(Action):
+    """Add a temporary tension-only cable from ``a`` to ``b``, pulled to a length in increments.
+
+    The cable starts at its current length (no force) and its rest length goes
+    linearly to the target over the increments: this is how bent, coupled
+    strip systems are form-found. Give ``length`` [m] or ``contraction``
+    (target / current length), or neither to tie the nodes at their distance.
+
+    ```yaml
+    - action: cable
+      name: tie
+      a: strip.start
+      b: strip.end
+      material: steel
+      section: rope
+      contraction: 0.7         # or  length: 1.4
+      increments: 8
+    ```
+    """
+
+    action: Literal["cable"] = "cable"
+    incremental: ClassVar[bool] = True
+    name: Name
+    a: Selector
+    b: Selector
+    material: str
+    section: str
+    length: Pos | None = None
+    contraction: Pos | None = None
+    increments: Annotated[int, Field(ge=1, le=10_000)] = 1
+
+    @model_validator(mode="after")
+    def _one(self):
+        if self.length is not None and self.contraction is not None:
+            raise ValueError("give 'length' or 'contraction', not both")
+        return self
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        a, b = _pairs(ctx, self.a, self.b)
+        mat, sec = ctx.material(self.material), ctx.section(self.section)
+        L_now = np.linalg.norm(ctx.position[b] - ctx.position[a], axis=1)
+        if np.any(L_now <= 1e-12):
+            raise FieldError("b", "a cable's ends coincide: its length would be zero")
+        if self.length is not None:
+            L_end = np.full(a.size, self.length)
+        elif self.contraction is not None:
+            L_end = self.contraction * L_now
+        else:
+            L_end = L_now
+        L = L_now + s * (L_end - L_now)
+        model, bars = ctx.model.with_bars(np.column_stack([a, b]), L, mat.E * sec.A, sec.A,
+                                          np.ones(a.size, bool), names=[self.name] * a.size,
+                                          density=np.full(a.size, mat.density))
+        return replace(ctx, model=model).with_entity(self.name, Entity("cable", bars=bars))
+
+
+class SetLength(Action):
+    """Change the rest length of a named bar or cable (geometry or an earlier ``cable``), in increments.
+
+    ```yaml
+    - action: set_length
+      name: tie
+      length: 1.2              # [m]  or  factor: 0.9 (times the current rest length)
+      increments: 4
+    ```
+    """
+
+    action: Literal["set_length"] = "set_length"
+    incremental: ClassVar[bool] = True
+    name: Name
+    length: Pos | None = None
+    factor: Pos | None = None
+    increments: Annotated[int, Field(ge=1, le=10_000)] = 1
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.length is None) == (self.factor is None):
+            raise ValueError("give exactly one of 'length' or 'factor'")
+        return self
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        ent = ctx.entities.get(self.name)
+        if ent is None or ent.kind not in ("bar", "cable"):
+            valid = [k for k, e in ctx.entities.items() if e.kind in ("bar", "cable")]
+            raise FieldError("name", unknown("bar or cable", self.name, valid))
+        L0 = ctx.model.bar_rest_length[ent.bars]
+        L1 = np.full(L0.shape, self.length) if self.length is not None else self.factor * L0
+        return replace(ctx, model=ctx.model.with_bar_rest_length(ent.bars, L0 + s * (L1 - L0)))
+
+
+class Remove(Action):
+    """Remove named things added earlier: bars and cables, joins, supports (pin/clamp ``name``) or loads.
+
+    Rods cannot be removed.
+
+    ```yaml
+    - action: remove
+      name: [tie, temporary-props]   # one name or a list
+    ```
+    """
+
+    action: Literal["remove"] = "remove"
+    name: Name | list[Name]
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        names = [self.name] if isinstance(self.name, str) else list(self.name)
+        for i, name in enumerate(names):
+            ent = ctx.entities.get(name)
+            where = "name" if isinstance(self.name, str) else f"name.{i}"
+            if ent is None:
+                raise FieldError(where, unknown("name to remove", name, ctx.entities))
+            if ent.kind in ("bar", "cable", "join"):
+                model = ctx.model.deactivated(bars=ent.bars if ent.bars.size else None,
+                                              links=ent.links if ent.links.size else None)
+                ctx = replace(ctx, model=model)
+            elif ent.kind == "support":
+                ctx = replace(ctx, supports=ctx.supports.release(ent.nodes, ent.axes))
+            elif ent.kind == "load":
+                ctx = replace(ctx, loads=ctx.loads.with_force(ent.nodes, 0.0, "remove"))
+            ctx = replace(ctx, entities={k: v for k, v in ctx.entities.items() if k != name})
+        return ctx
+
+
+class Imperfection(Action):
+    """Offset nodes (in order along a rod) by a small buckling hint before the stage is solved.
+
+    ```yaml
+    - action: imperfection
+      nodes: strip              # a rod (its nodes in order) or any ordered selection
+      direction: [0, 0, 1]
+      amplitude: 0.01           # [m]
+      shape: sine               # sine (first Euler mode, zero at the ends) | uniform
+    ```
+    """
+
+    action: Literal["imperfection"] = "imperfection"
+    nodes: Selector
+    direction: Vec3
+    amplitude: Finite
+    shape: Literal["sine", "uniform"] = "sine"
+
+    @model_validator(mode="after")
+    def _dir(self):
+        if not any(self.direction):
+            raise ValueError("direction must be a non-zero vector")
+        return self
+
+    def apply(self, ctx: Context, s: float) -> Context:
+        n = ctx.resolver.nodes(self.nodes, "nodes")
+        x = imperfection(ctx.model, ctx.position, n, self.direction, self.amplitude, self.shape)
+        return replace(ctx, position=x)
+
+
+ACTIONS: dict[str, type[Action]] = {
+    cls.model_fields["action"].default: cls
+    for cls in (Pin, Clamp, Move, Release, SelfWeight, Load, Join, Cable, SetLength, Remove, Imperfection)
+}
+"""The registry: action name -> action class."""

@@ -1,0 +1,433 @@
+"""Build the physics model from a validated scenario, and dry-run its stages.
+
+:func:`compile_scenario` turns a :class:`~sequencer.schema.Scenario` into a
+``physics.Model`` plus the initial :class:`~sequencer.actions.Context`, then
+applies every stage's actions without solving to find, before any solving:
+selectors that match nothing, moves of unpinned nodes, unknown names, bad
+solver options, and stages that leave a part of the structure free to fly
+away. :func:`stage_context` is the same replay the runner and ``--resume``
+use, so what was checked is what runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from physics import SOLVERS, Loads, Material, Model, ModelBuilder, Section, Supports
+
+from .actions import Context, Entity, rotation_matrix
+from .errors import FieldError, suggest, unknown
+from .node_selectors import Resolver
+from .schema import LoadedScenario, RodSpec, Scenario, Source, Stage, raise_at
+
+DEFAULT_SEGMENTS = 16
+
+
+@dataclass
+class StagePlan:
+    """What a stage does, as checked at load time."""
+
+    index: int
+    name: str
+    increments: int
+    method: str
+    settings: dict
+    record_every: int
+
+
+@dataclass
+class Compiled:
+    model: Model
+    initial: Context
+    stages: list[StagePlan]
+    imported_files: list[Path] = field(default_factory=list)
+
+
+# ------------------------------------------------------------------ parts
+def make_material(name: str, spec) -> Material:
+    return Material(E=spec.E, density=spec.density, strength=spec.strength, name=name)
+
+
+def make_section(name: str, spec) -> Section:
+    if spec.type == "circle":
+        return Section.circle(spec.d, name=name)
+    if spec.type == "tube":
+        return Section.tube(spec.d, spec.t, name=name)
+    if spec.type == "rectangle":
+        return Section.rectangle(spec.b, spec.t, name=name)
+    return Section.area_only(spec.A, name=name)
+
+
+def _arc_points(arc, segments: int | None, max_len: float | None, where: tuple) -> np.ndarray:
+    if arc.through is not None:
+        p0, p1, p2 = (np.asarray(p, float) for p in arc.through)
+        a, b = p1 - p0, p2 - p0
+        n = np.cross(a, b)
+        nn = float(n @ n)
+        if nn <= 1e-24 * max(float(a @ a) * float(b @ b), 1e-300):
+            raise FieldError(where + ("through",), "the three points are collinear (or coincide): no arc")
+        c = p0 + (float(a @ a) * np.cross(b, n) + float(b @ b) * np.cross(n, a)) / (2 * nn)
+        r = float(np.linalg.norm(p0 - c))
+        e1 = (p0 - c) / r
+        e2 = np.cross(n / math.sqrt(nn), e1)
+        d = p2 - c
+        sweep = math.atan2(float(d @ e2), float(d @ e1)) % (2 * math.pi)
+        t0, t1 = 0.0, sweep
+    else:
+        c = np.asarray(arc.centre, float)
+        r = float(arc.radius)
+        axes = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}[arc.plane]
+        e1, e2 = np.zeros(3), np.zeros(3)
+        e1[axes[0]], e2[axes[1]] = 1.0, 1.0
+        t0, t1 = math.radians(arc.start_angle), math.radians(arc.end_angle)
+    length = r * abs(t1 - t0)
+    if segments is None:
+        segments = max(1, math.ceil(length / max_len - 1e-9)) if max_len is not None else DEFAULT_SEGMENTS
+    t = np.linspace(t0, t1, segments + 1)
+    return c + r * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
+
+
+def _file_points(spec, source: Source, where: tuple, imported: list[Path]) -> np.ndarray:
+    path = (source.directory / spec.path).resolve()
+    if not path.is_file():
+        raise FieldError(where + ("path",), f"no such file {spec.path!r} (looked in {source.directory.name}/)")
+    imported.append(path)
+    text = path.read_text(encoding="utf-8")
+    try:
+        if path.suffix.lower() == ".json":
+            obj = json.loads(text)
+            pts = obj["points"] if isinstance(obj, dict) else obj
+            arr = np.asarray(pts, dtype=float)
+        else:
+            rows = []
+            for k, line in enumerate(text.splitlines()):
+                line = line.strip()
+                if not line or line.startswith("#"):
+                    continue
+                try:
+                    rows.append([float(v) for v in line.replace(";", ",").split(",")])
+                except ValueError:
+                    if rows or k > 0:
+                        raise ValueError(f"line {k + 1} of {spec.path} is not numbers: {line!r}") from None
+            arr = np.asarray(rows, dtype=float)
+    except (ValueError, TypeError, KeyError, json.JSONDecodeError) as e:
+        raise FieldError(where + ("path",), f"cannot read a polyline from {spec.path!r}: {e}") from None
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3) or arr.shape[0] < 2:
+        raise FieldError(where + ("path",), f"{spec.path!r} must hold at least 2 points of 2 or 3 coordinates")
+    if arr.shape[1] == 2:
+        arr = np.column_stack([arr, np.zeros(len(arr))])
+    if not np.all(np.isfinite(arr)):
+        raise FieldError(where + ("path",), f"{spec.path!r} holds NaN or infinite coordinates")
+    return arr * spec.scale
+
+
+def _rod_polyline(rod: RodSpec, source: Source, imported: list[Path]) -> tuple[np.ndarray, int | None, float | None]:
+    """(points, segments, max_segment_length) to hand to ModelBuilder.add_rod."""
+    seg, maxl = rod.segments, rod.max_segment_length
+    if rod.points is not None:
+        pts = np.asarray(rod.points, float)
+        if len(pts) < 2:
+            raise FieldError(("points",), "a rod needs at least 2 points")
+    elif rod.line is not None:
+        pts = np.asarray([rod.line.start, rod.line.end], float)
+        if seg is None and maxl is None:
+            seg = DEFAULT_SEGMENTS
+    elif rod.arc is not None:
+        return _arc_points(rod.arc, seg, maxl, ("arc",)), None, None
+    else:
+        pts = _file_points(rod.file, source, ("file",), imported)
+    d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    span = max(float(np.ptp(pts, axis=0).max()), 1e-300)
+    bad = np.flatnonzero(d <= 1e-12 * span)
+    if bad.size and seg is None and maxl is None:
+        where = ("points", int(bad[0]) + 1) if rod.points is not None else (("line",) if rod.line else ("file",))
+        raise FieldError(where, f"zero-length segment: point {int(bad[0]) + 1} repeats point {int(bad[0])}")
+    if d.sum() <= 1e-12 * max(span, 1.0) or not np.any(d > 0):
+        raise FieldError(("line",) if rod.line is not None else ("points",), "the rod has zero length")
+    return pts, seg, maxl
+
+
+def _copies(rod: RodSpec) -> list[tuple[str, np.ndarray | None, np.ndarray]]:
+    """(name, rotation or None, translation) of each copy of an arrayed rod."""
+    if rod.array is not None:
+        return [(f"{rod.name}_{k}", None, k * np.asarray(rod.array.step, float)) for k in range(rod.array.count)]
+    if rod.polar is not None:
+        p = rod.polar
+        if not any(p.axis):
+            raise FieldError(("polar", "axis"), "the polar axis must be a non-zero vector")
+        full = abs(abs(p.angle) - 360.0) < 1e-9
+        step = p.angle / p.count if full or p.count == 1 else p.angle / (p.count - 1)
+        c = np.asarray(p.centre, float)
+        out = []
+        for k in range(p.count):
+            R = rotation_matrix(p.axis, k * step)
+            out.append((f"{rod.name}_{k}", R, c - R @ c))
+        return out
+    return [(rod.name, None, np.zeros(3))]
+
+
+def _grid(b: ModelBuilder, g, mat: Material, sec: Section) -> list[str]:
+    u, v, o = (np.asarray(w, float) for w in (g.u, g.v, g.origin))
+    if np.linalg.norm(np.cross(u, v)) <= 1e-12 * max(float(np.linalg.norm(u) * np.linalg.norm(v)), 1e-300):
+        raise FieldError(("v",), "u and v must be non-zero and not parallel")
+    nu, nv, k = g.rods_u, g.rods_v, g.segments_between
+    cross = np.empty((nv, nu), np.int64)  # crossing (i along u, j along v)
+    for i in range(nv):
+        for j in range(nu):
+            cross[i, j] = b.add_node(o + (i / (nv - 1)) * u + (j / (nu - 1)) * v)
+    names = []
+    for j in range(nu):  # rods along u, at v-parameter j/(nu-1)
+        nodes = [int(cross[0, j])]
+        for i in range(nv - 1):
+            for s in range(1, k):
+                a = (i + s / k) / (nv - 1)
+                nodes.append(b.add_node(o + a * u + (j / (nu - 1)) * v))
+            nodes.append(int(cross[i + 1, j]))
+        names.append(f"{g.name}_u{j}")
+        b.add_rod_on_nodes(nodes, mat, sec, rest=g.rest, name=names[-1])
+    for i in range(nv):  # rods along v
+        nodes = [int(cross[i, 0])]
+        for j in range(nu - 1):
+            for s in range(1, k):
+                a = (j + s / k) / (nu - 1)
+                nodes.append(b.add_node(o + (i / (nv - 1)) * u + a * v))
+            nodes.append(int(cross[i, j + 1]))
+        names.append(f"{g.name}_v{i}")
+        b.add_rod_on_nodes(nodes, mat, sec, rest=g.rest, name=names[-1])
+    return names
+
+
+# -------------------------------------------------------------- the model
+def build_model(spec: Scenario, source: Source) -> tuple[Context, list[Path]]:
+    materials = {k: make_material(k, m) for k, m in spec.materials.items()}
+    sections = {k: make_section(k, s) for k, s in spec.sections.items()}
+
+    def mat_sec(obj, where):
+        if obj.material not in materials:
+            raise source.error(where + ("material",), unknown("material", obj.material, materials))
+        if obj.section not in sections:
+            raise source.error(where + ("section",), unknown("section", obj.section, sections))
+        return materials[obj.material], sections[obj.section]
+
+    b = ModelBuilder()
+    imported: list[Path] = []
+    rod_where: dict[str, tuple] = {}
+    for i, rod in enumerate(spec.geometry.rods):
+        where = ("geometry", "rods", i)
+        mat, sec = mat_sec(rod, where)
+        try:
+            pts, seg, maxl = _rod_polyline(rod, source, imported)
+            copies = _copies(rod)
+        except FieldError as e:
+            raise raise_at(source, where, e) from None
+        for name, R, t in copies:
+            if name in rod_where:
+                raise source.error(where + ("name",), f"duplicate rod name {name!r} (also at "
+                                   f"{'.'.join(map(str, rod_where[name]))})")
+            rod_where[name] = where
+            p = pts if R is None else pts @ R.T
+            try:
+                b.add_rod(p + t, mat, sec, segments=seg, max_segment_length=maxl, rest=rod.rest,
+                          closed=rod.closed, name=name)
+            except ValueError as e:
+                raise source.error(where, str(e)) from None
+    for i, g in enumerate(spec.geometry.grids):
+        where = ("geometry", "grids", i)
+        mat, sec = mat_sec(g, where)
+        try:
+            names = _grid(b, g, mat, sec)
+        except FieldError as e:
+            raise raise_at(source, where, e) from None
+        except ValueError as e:
+            raise source.error(where, str(e)) from None
+        for name in names:
+            if name in rod_where:
+                raise source.error(where + ("name",), f"duplicate rod name {name!r}")
+            rod_where[name] = where
+    model = b.finalize()
+
+    resolver = Resolver(model)
+    for name, sel in spec.node_sets.items():
+        if name in model.rod_names or name == "all":
+            raise source.error(("node_sets", name), f"duplicate name {name!r}: a rod is already called that")
+        try:
+            resolver.sets[name] = resolver.nodes(sel)
+        except FieldError as e:
+            raise raise_at(source, ("node_sets", name), e) from None
+
+    entities: dict[str, Entity] = {}
+    for kind, items in (("bar", spec.geometry.bars), ("cable", spec.geometry.cables)):
+        for i, bar in enumerate(items):
+            where = ("geometry", kind + "s", i)
+            if bar.name in entities or bar.name in model.rod_names:
+                raise source.error(where + ("name",), f"duplicate name {bar.name!r}")
+            mat, sec = mat_sec(bar, where)
+            try:
+                from .actions import _pairs
+
+                ctx0 = Context(model, Supports.free(model), Loads.none(model), model.node_position0, resolver,
+                               materials, sections, {})
+                a, c = _pairs(ctx0, bar.a, bar.b)
+            except FieldError as e:
+                raise raise_at(source, where, e) from None
+            L = np.linalg.norm(model.node_position0[c] - model.node_position0[a], axis=1)
+            if bar.rest_length is not None:
+                L = np.full(a.size, bar.rest_length)
+            elif np.any(L <= 1e-12):
+                raise source.error(where + ("b",), "zero-length element: its end nodes coincide")
+            model, idx = model.with_bars(np.column_stack([a, c]), L, mat.E * sec.A, sec.A,
+                                         np.full(a.size, kind == "cable"), names=[bar.name] * a.size,
+                                         density=np.full(a.size, mat.density))
+            entities[bar.name] = Entity(kind, bars=idx)
+    resolver.model = model
+    ctx = Context(model, Supports.free(model), Loads.none(model), model.node_position0.copy(), resolver,
+                  materials, sections, entities)
+    return ctx, imported
+
+
+# --------------------------------------------------------------- stages
+def stage_settings(spec: Scenario, stage: Stage, source: Source, index: int) -> tuple[str, dict, int]:
+    """(method, settings fields, record_every) of a stage, checked against the solver's settings class."""
+    base = spec.solver
+    method, tol, max_iter, options = base.method, base.tol, base.max_iter, dict(base.options)
+    where = ("solver", "options")
+    o = stage.solver
+    if o is not None:
+        if o.method is not None and o.method != method:
+            method, options = o.method, {}
+        tol = o.tol if o.tol is not None else tol
+        max_iter = o.max_iter if o.max_iter is not None else max_iter
+        if o.options is not None:
+            options.update(o.options)
+            where = ("stages", index, "solver", "options")
+    cls = SOLVERS[method][1]
+    valid = [f.name for f in dataclasses.fields(cls) if f.name not in ("observer", "previous_loads", "record_every")]
+    for key, value in options.items():
+        if key not in valid:
+            raise source.error(where + (key,), f"unknown option {key!r} of solver {method!r}"
+                                               f"{suggest(key, valid)} (valid: {', '.join(valid)})")
+        if isinstance(value, (dict, list)) or value is None and key != "dt":
+            raise source.error(where + (key,), f"option {key!r} must be a number or a boolean")
+    kw = dict(options)
+    if tol is not None:
+        kw["tol"] = tol
+    if max_iter is not None:
+        kw["max_iter"] = max_iter
+    try:
+        cls(**kw)
+    except (TypeError, ValueError) as e:
+        raise source.error(where, f"invalid solver settings: {e}") from None
+    record = stage.record_every if stage.record_every is not None else spec.recording.record_every
+    return method, kw, record
+
+
+def stage_increments(stage: Stage) -> int:
+    return max([a.steps for a in stage.actions if a.incremental] or [1])
+
+
+def stage_context(stage: Stage, ctx0: Context, s: float, source: Source | None, index: int) -> Context:
+    """Apply every action of a stage, at fraction ``s``, to the context at the start of the stage."""
+    ctx = ctx0
+    for j, action in enumerate(stage.actions):
+        try:
+            ctx = action.apply(ctx, s)
+        except FieldError as e:
+            if source is None:
+                raise
+            raise raise_at(source, ("stages", index, "actions", j), e) from None
+        except ValueError as e:  # a physics refusal (e.g. rest lengths must stay positive)
+            if source is None:
+                raise
+            raise source.error(("stages", index, "actions", j), str(e)) from None
+    return ctx
+
+
+def planar_axis(ctx: Context) -> int | None:
+    """The axis normal to a coordinate plane holding the whole scene (positions, targets, loads), or None."""
+    x, sup, loads = ctx.position, ctx.supports, ctx.loads
+    span = max(float(np.ptp(x)), 1e-300)
+    for k in (2, 1, 0):
+        c = x[0, k]
+        if np.ptp(x[:, k]) > 1e-12 * span:
+            continue
+        if np.any(np.abs(sup.target[sup.fixed[:, k], k] - c) > 1e-12 * span):
+            continue
+        if np.any(loads.force[:, k]) or loads.gravity[k] != 0:
+            continue
+        if sup.clamp_count and np.any(sup.clamp_tangent[:, k]):
+            continue
+        return k
+    return None
+
+
+def mechanism_issue(ctx: Context) -> str | None:
+    """Why the structure could fly away, or None.
+
+    Every connected part (through active bars, hinges, links) needs supports
+    that fix each axis somewhere in it (the in-plane axes only, for a planar
+    scene). This rules out free rigid translations, the failure users hit;
+    it does not prove there is no rotational mechanism.
+    """
+    m, sup = ctx.model, ctx.supports
+    edges = [m.bar_nodes[m.bar_active], m.hinge_nodes[:, :2], m.hinge_nodes[:, 1:], m.link_nodes[m.link_active],
+             sup.clamp_nodes]
+    e = np.concatenate([np.asarray(x, np.int64).reshape(-1, 2) for x in edges])
+    n = m.node_count
+    A = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    count, label = connected_components(A, directed=False)
+    fixed_axes = np.zeros((count, 3), bool)
+    np.logical_or.at(fixed_axes, label, sup.fixed)
+    need = np.ones(3, bool)
+    k = planar_axis(ctx)
+    if k is not None:
+        need[k] = False
+    bad = np.flatnonzero((~fixed_axes & need[None, :]).any(axis=1))
+    if not bad.size:
+        return None
+    comp = int(bad[0])
+    nodes = np.flatnonzero(label == comp)
+    rods = [name for name, rn in zip(m.rod_names, m.rod_node_list) if np.isin(rn, nodes).any()]
+    axes = "".join("xyz"[a] for a in range(3) if need[a] and not fixed_axes[comp, a])
+    what = f"rod{'s' if len(rods) != 1 else ''} {', '.join(rods[:5])}" if rods else f"nodes {nodes[:5].tolist()}"
+    more = f" and {len(bad) - 1} more part(s)" if len(bad) > 1 else ""
+    return (f"the structure is a mechanism in this stage: {what}{more} ({nodes.size} nodes) "
+            f"{'have' if len(rods) != 1 else 'has'} no support along {axes} and would fly away; "
+            f"pin at least one node along {axes}")
+
+
+def compile_scenario(loaded: LoadedScenario) -> Compiled:
+    spec, source = loaded.spec, loaded.source
+    names = [s.name for s in spec.stages]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            raise source.error(("stages", i, "name"), f"duplicate stage name {n!r}")
+    ctx, imported = build_model(spec, source)
+    initial = ctx
+    plans = []
+    for i, stage in enumerate(spec.stages):
+        method, kw, record = stage_settings(spec, stage, source, i)
+        N = stage_increments(stage)
+        ctx = stage_context(stage, ctx, 1.0, source, i)
+        why = mechanism_issue(ctx)
+        if why:
+            raise source.error(("stages", i), f"stage {stage.name!r}: {why}")
+        for j, exp in enumerate(stage.expect):
+            sel = getattr(exp, "node", None) if exp.check == "position" else getattr(exp, "nodes", None)
+            if sel is None:
+                continue
+            try:
+                (ctx.resolver.node if exp.check == "position" else ctx.resolver.nodes)(
+                    sel, "node" if exp.check == "position" else "nodes")
+            except FieldError as e:
+                raise raise_at(source, ("stages", i, "expect", j), e) from None
+        plans.append(StagePlan(i, stage.name, N, method, kw, record))
+    return Compiled(initial.model, initial, plans, imported)
+

@@ -1,0 +1,283 @@
+"""The stage loop: apply a stage's actions, solve each increment, check, record.
+
+``run(loaded, out, resume=False, progress=callback)`` runs a validated
+scenario (:func:`sequencer.schema.load_scenario`) stage by stage with
+``physics.solve`` and writes each finished stage to HDF5 (:mod:`sequencer.store`).
+The library never prints: progress goes to ``progress(event)``.
+
+Resume: the stages already stored (same scenario hash) are replayed without
+solving. Every action is a pure function of the context at the start of its
+stage, and that context's positions are the stored final positions of the
+stage before, so the replayed model, supports and loads are exactly those of
+the original run and the continued run equals an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from physics import Loads, Model, State, Supports, evaluate, settings_for, solve
+
+from . import store
+from .actions import Context
+from .build import stage_context
+from .errors import Issue, ScenarioError
+from .schema import LoadedScenario, Stage
+
+MAX_FRAMES = 2000
+"""Frames kept per stage; beyond it every second frame is dropped (deterministically)."""
+
+
+@dataclass
+class StageResult:
+    index: int
+    name: str
+    solver: str
+    converged: bool
+    reason: str
+    iterations: int
+    residual: float
+    wall_s: float
+    increments: int
+    frames_positions: np.ndarray
+    frames_iteration: np.ndarray
+    frames_increment: np.ndarray
+    history: dict[str, np.ndarray]
+    final_positions: np.ndarray
+    reactions: np.ndarray
+    axial_force: np.ndarray
+    bending_moment: np.ndarray
+    max_displacement: float
+    max_reaction: float
+    max_utilisation: float
+    supports: Supports
+    loads: Loads
+    model: Model
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return self.converged and not self.failures
+
+
+@dataclass
+class RunResult:
+    stages: list[StageResult]
+    ok: bool
+    output: Path | None
+    resumed_stages: int = 0
+    message: str = ""
+
+
+@dataclass
+class Event:
+    """A progress report: kind is "resumed", "stage_start", "increment" or "stage_end"."""
+
+    kind: str
+    index: int
+    name: str
+    stage_count: int
+    increment: int = 0
+    increments: int = 0
+    converged: bool | None = None
+    iterations: int = 0
+    residual: float = float("nan")
+    result: StageResult | None = None
+
+
+class _Recorder:
+    """Observer for physics solvers: copies positions every ``record_every`` iterations."""
+
+    def __init__(self) -> None:
+        self.positions: list[np.ndarray] = []
+        self.iteration: list[int] = []
+        self.increment: list[int] = []
+        self.offset = 0
+        self.current = 1
+        self.keep_every = 1
+        self.seen = 0
+
+    def __call__(self, it: int, x: np.ndarray, res: float) -> None:
+        self.seen += 1
+        if (self.seen - 1) % self.keep_every:
+            return
+        self.positions.append(np.array(x, dtype=float, copy=True))
+        self.iteration.append(self.offset + int(it))
+        self.increment.append(self.current)
+        if len(self.positions) > MAX_FRAMES:
+            self.positions, self.iteration, self.increment = (v[::2] for v in
+                                                              (self.positions, self.iteration, self.increment))
+            self.keep_every *= 2
+
+
+def _loads_equal(a: Loads, b: Loads) -> bool:
+    return np.array_equal(a.force, b.force) and np.array_equal(a.gravity, b.gravity)
+
+
+def _bounds_failure(label: str, got: float, exp) -> str | None:
+    if exp.value is not None:
+        off = abs(got - exp.value)
+        if not off <= exp.tol:
+            return f"{label}: got {got:.6g}, expected {exp.value:.6g} ± {exp.tol:.3g} (off by {off:.3g})"
+        return None
+    if exp.min is not None and not got >= exp.min:
+        return f"{label}: got {got:.6g}, below the minimum {exp.min:.6g} by {exp.min - got:.3g}"
+    if exp.max is not None and not got <= exp.max:
+        return f"{label}: got {got:.6g}, above the maximum {exp.max:.6g} by {got - exp.max:.3g}"
+    return None
+
+
+def check_expectations(stage: Stage, ctx: Context, r: StageResult) -> list[str]:
+    out = []
+    for j, exp in enumerate(stage.expect):
+        tag = f"expect.{j} ({exp.check}"
+        if exp.check == "converged":
+            if not r.converged:
+                out.append(f"{tag}): the stage did not converge: {r.reason}")
+            continue
+        if exp.check == "position":
+            node = ctx.resolver.node(exp.node)
+            got = float(r.final_positions[node, "xyz".index(exp.axis)])
+            msg = _bounds_failure(f"{tag} of node {node} along {exp.axis})", got, exp)
+        elif exp.check == "reaction_sum":
+            nodes = ctx.resolver.nodes(exp.nodes)
+            got = float(r.reactions[nodes, "xyz".index(exp.axis)].sum())
+            msg = _bounds_failure(f"{tag} along {exp.axis}) [N]", got, exp)
+        elif exp.check == "max_displacement":
+            msg = _bounds_failure(f"{tag}) [m]", r.max_displacement, exp)
+        else:
+            if not np.isfinite(r.max_utilisation):
+                out.append(f"{tag}): no material of this structure has a strength")
+                continue
+            msg = _bounds_failure(f"{tag})", r.max_utilisation, exp)
+        if msg:
+            out.append(msg)
+    return out
+
+
+def run_stage(loaded: LoadedScenario, index: int, ctx0: Context) -> tuple[StageResult, Context]:
+    """Solve one stage from the context at its start; returns its result and the context at its end."""
+    stage = loaded.spec.stages[index]
+    plan = loaded.compiled.stages[index]
+    N = plan.increments
+    rec = _Recorder()
+    x = None
+    prev_loads = ctx0.loads
+    iterations, wall, converged, reason, residual = 0, 0.0, True, "no increments", 0.0
+    hist: dict[str, list] = {"residual": [], "kinetic_energy": []}
+    ends: list[int] = []
+    ctx = ctx0
+    for j in range(1, N + 1):
+        ctx = stage_context(stage, ctx0, j / N, None, index)
+        start = ctx.position if x is None else x
+        settings = settings_for(plan.method, **plan.settings, record_every=plan.record_every, observer=rec)
+        if plan.method == "newton" and not _loads_equal(prev_loads, ctx.loads):
+            settings.previous_loads = prev_loads
+        rec.offset, rec.current = iterations, j
+        state, rep = solve(ctx.model, ctx.supports, ctx.loads, State(position=np.array(start, copy=True)),
+                           settings, method=plan.method)
+        iterations += rep.iterations
+        wall += rep.wall_s
+        hist["residual"].append(np.asarray(rep.history.get("residual", []), float))
+        hist["kinetic_energy"].append(np.asarray(rep.history.get("kinetic_energy", []), float))
+        ends.append(sum(len(h) for h in hist["residual"]))
+        x, prev_loads = state.position, ctx.loads
+        converged, reason, residual = rep.converged, rep.reason, rep.residual
+        if N > 1:
+            reason = f"increment {j}/{N}: {reason}"
+        if not rep.converged:
+            break
+    res = evaluate(ctx.model, ctx.supports, ctx.loads, x)
+    disp = np.linalg.norm(x - ctx0.position, axis=1)
+    reac = np.linalg.norm(res.reactions, axis=1)
+    history = {"residual": np.concatenate(hist["residual"]), "increment_end": np.asarray(ends, np.int64)}
+    ke = np.concatenate(hist["kinetic_energy"])
+    if ke.size:
+        history["kinetic_energy"] = ke
+    empty = np.zeros((0, ctx.model.node_count, 3))
+    r = StageResult(
+        index=index, name=stage.name, solver=plan.method, converged=bool(converged), reason=reason,
+        iterations=int(iterations), residual=float(residual), wall_s=float(wall), increments=N,
+        frames_positions=np.asarray(rec.positions) if rec.positions else empty,
+        frames_iteration=np.asarray(rec.iteration, np.int64), frames_increment=np.asarray(rec.increment, np.int64),
+        history=history, final_positions=x, reactions=res.reactions, axial_force=res.bar_axial_force,
+        bending_moment=res.hinge_bending_moment, max_displacement=float(disp.max()),
+        max_reaction=float(reac.max()) if reac.size else 0.0, max_utilisation=res.max_utilisation,
+        supports=ctx.supports, loads=ctx.loads, model=ctx.model)
+    r.failures = check_expectations(stage, ctx, r) if converged else []
+    return r, replace(ctx, position=x)
+
+
+def _resume_context(loaded: LoadedScenario, out: Path) -> tuple[Context, int]:
+    attrs, stored = store.read_run(out)
+    name = str(out)
+    if attrs.get("scenario_sha256") != loaded.sha256:
+        raise ScenarioError([Issue(name, None, "", "cannot resume: the file was written by a different scenario "
+                                                   "(scenario_sha256 differs); run without --resume to start over")])
+    ctx = loaded.compiled.initial
+    done = 0
+    for info in stored:
+        i = int(info.attrs["index"])
+        if i != done or not info.attrs.get("passed") or i >= len(loaded.spec.stages):
+            break
+        data = store.read_stage(out, info.key)
+        ctx = stage_context(loaded.spec.stages[i], ctx, 1.0, None, i)
+        if not (np.array_equal(data["model/bar_rest_length"], ctx.model.bar_rest_length)
+                and np.array_equal(data["supports/target"], ctx.supports.target)
+                and np.array_equal(data["loads/force"], ctx.loads.force)):
+            raise ScenarioError([Issue(name, None, "", f"cannot resume: replaying stage {info.key} does not "
+                                                       f"reproduce the stored model; run without --resume")])
+        ctx = replace(ctx, position=data["final/positions"])
+        done += 1
+    return ctx, done
+
+
+def run(loaded: LoadedScenario, out: str | Path | None = None, resume: bool = False,
+        progress: Callable[[Event], None] | None = None, version: str = "") -> RunResult:
+    """Run every stage (from the first not yet stored, with ``resume``); write to ``out`` if given."""
+    if not version:
+        from importlib.metadata import PackageNotFoundError, version as _v
+        try:
+            version = _v("bendform")
+        except PackageNotFoundError:
+            version = "unknown"
+    out = Path(out) if out is not None else None
+    stages = loaded.spec.stages
+    ctx, done = loaded.compiled.initial, 0
+    if resume and out is not None and out.exists():
+        ctx, done = _resume_context(loaded, out)
+        writer = store.RunWriter(out, scenario_text=loaded.text, sha256=loaded.sha256, version=version,
+                                 model=loaded.compiled.model, keep_stages=done)
+        if progress:
+            progress(Event("resumed", done, stages[done - 1].name if done else "", len(stages)))
+    elif out is not None:
+        writer = store.RunWriter(out, scenario_text=loaded.text, sha256=loaded.sha256, version=version,
+                                 model=loaded.compiled.model)
+    else:
+        writer = None
+    results: list[StageResult] = []
+    try:
+        for i in range(done, len(stages)):
+            if progress:
+                progress(Event("stage_start", i, stages[i].name, len(stages),
+                               increments=loaded.compiled.stages[i].increments))
+            r, ctx = run_stage(loaded, i, ctx)
+            if writer is not None:
+                writer.write_stage(r)
+            results.append(r)
+            if progress:
+                progress(Event("stage_end", i, r.name, len(stages), converged=r.converged, iterations=r.iterations,
+                               residual=r.residual, result=r))
+            if not r.passed:
+                why = r.reason if not r.converged else "; ".join(r.failures)
+                return RunResult(results, False, out, done, f"stage {i} {r.name!r} failed: {why}")
+        if writer is not None:
+            writer.finish()
+    finally:
+        if writer is not None:
+            writer.close()
+    return RunResult(results, True, out, done, "all stages passed")

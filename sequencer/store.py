@@ -1,0 +1,183 @@
+"""HDF5 stage histories: the only module that imports h5py.
+
+Layout::
+
+    /                       attrs: scenario (YAML text as run), scenario_sha256, version, created, complete
+    /model/                 node_positions0 (n,3) [m], node_mass (n,) [kg], rod_names (r,), rod_nodes (r,kmax)
+                            padded with -1, bar_nodes (m,2), bar_rest_length (m,), hinge_nodes (h,3)
+    /stages/NN_<name>/      attrs: name, index, solver, converged, reason, iterations, residual, wall_s,
+                            increments, passed, failures, complete (set last)
+        frames/positions    (F,n,3) [m] chunked, gzip;  frames/iteration (F,);  frames/increment (F,)
+        history/residual    (iterations,);  history/kinetic_energy (explicit solvers);  history/increment_end
+        final/positions (n,3) [m], final/reactions (n,3) [N], final/axial_force (m,) [N],
+        final/bending_moment (h,) [N m]
+        supports/fixed (n,3), supports/target (n,3) [m], supports/clamp_nodes (c,2), supports/clamp_tangent (c,3)
+        loads/force (n,3) [N], loads/gravity (3,) [m/s2]
+        model/bar_nodes, bar_rest_length, bar_active, bar_tension_only, link_nodes, link_active  (as in the stage)
+
+A stage group is written in one go after the stage finished and its
+``complete`` attribute is set last, then the file is flushed: an interrupted
+run leaves every finished stage readable and the root ``complete`` false.
+Datasets hold no times (``track_times=False``), so the same scenario gives
+identical datasets; only the ``created`` and ``wall_s`` attributes differ.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+_STR = h5py.string_dtype()
+
+
+def _ds(group, name: str, data, compress: bool = False) -> None:
+    arr = np.asarray(data)
+    kw: dict[str, Any] = {"track_times": False}
+    if compress and arr.size:
+        kw.update(chunks=(1,) + arr.shape[1:] if arr.ndim >= 2 else True, compression="gzip",
+                  compression_opts=4, shuffle=True)
+    if arr.dtype.kind in "UO":
+        group.create_dataset(name, data=np.asarray(arr, dtype=object), dtype=_STR, **{"track_times": False})
+    else:
+        group.create_dataset(name, data=arr, **kw)
+
+
+def stage_key(index: int, name: str) -> str:
+    return f"{index:02d}_{name}"
+
+
+class RunWriter:
+    """Writes a run stage by stage. ``keep_stages``: resume, keeping that many stages of an existing file."""
+
+    def __init__(self, path: str | Path, *, scenario_text: str, sha256: str, version: str, model,
+                 keep_stages: int | None = None):
+        self.path = Path(path)
+        if keep_stages is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.f = h5py.File(self.path, "w", track_order=True)
+            a = self.f.attrs
+            a["scenario"] = scenario_text
+            a["scenario_sha256"] = sha256
+            a["version"] = version
+            a["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            a["complete"] = False
+            g = self.f.create_group("model")
+            _ds(g, "node_positions0", model.node_position0)
+            _ds(g, "node_mass", model.node_mass)
+            _ds(g, "rod_names", np.array(model.rod_names, dtype=object))
+            _ds(g, "rod_nodes", model.rod_nodes_padded())
+            _ds(g, "bar_nodes", model.bar_nodes)
+            _ds(g, "bar_rest_length", model.bar_rest_length)
+            _ds(g, "bar_rod", model.bar_rod)
+            _ds(g, "hinge_nodes", model.hinge_nodes)
+            _ds(g, "hinge_rod", model.hinge_rod)
+            self.f.create_group("stages", track_order=True)
+        else:
+            self.f = h5py.File(self.path, "r+")
+            stages = self.f["stages"]
+            for key in list(stages):
+                if int(stages[key].attrs["index"]) >= keep_stages or not stages[key].attrs.get("complete", False):
+                    del stages[key]
+            self.f.attrs["complete"] = False
+        self.f.flush()
+
+    def write_stage(self, r) -> None:
+        """Write one finished stage (a sequencer.runner.StageResult) as a complete group."""
+        g = self.f["stages"].create_group(stage_key(r.index, r.name))
+        a = g.attrs
+        for k in ("name", "index", "solver", "converged", "reason", "iterations", "residual", "wall_s",
+                  "increments", "passed"):
+            a[k] = getattr(r, k)
+        a["failures"] = "\n".join(r.failures)
+        a["max_displacement"] = r.max_displacement
+        a["max_reaction"] = r.max_reaction
+        a["max_utilisation"] = r.max_utilisation
+        fr = g.create_group("frames")
+        _ds(fr, "positions", r.frames_positions, compress=True)
+        _ds(fr, "iteration", r.frames_iteration)
+        _ds(fr, "increment", r.frames_increment)
+        h = g.create_group("history")
+        for k, v in r.history.items():
+            _ds(h, k, v)
+        fi = g.create_group("final")
+        _ds(fi, "positions", r.final_positions)
+        _ds(fi, "reactions", r.reactions)
+        _ds(fi, "axial_force", r.axial_force)
+        _ds(fi, "bending_moment", r.bending_moment)
+        s = g.create_group("supports")
+        sup = r.supports
+        _ds(s, "fixed", sup.fixed)
+        _ds(s, "target", sup.target)
+        _ds(s, "clamp_nodes", sup.clamp_nodes)
+        _ds(s, "clamp_tangent", sup.clamp_tangent)
+        lo = g.create_group("loads")
+        _ds(lo, "force", r.loads.force)
+        _ds(lo, "gravity", r.loads.gravity)
+        m = g.create_group("model")
+        for k in ("bar_nodes", "bar_rest_length", "bar_active", "bar_tension_only", "link_nodes", "link_active",
+                  "node_mass"):
+            _ds(m, k, getattr(r.model, k))
+        a["complete"] = True
+        self.f.flush()
+
+    def finish(self) -> None:
+        self.f.attrs["complete"] = True
+        self.f.flush()
+
+    def close(self) -> None:
+        if self.f.id.valid:
+            self.f.close()
+
+
+@dataclass
+class StageInfo:
+    key: str
+    attrs: dict
+
+
+def read_run(path: str | Path) -> tuple[dict, list[StageInfo]]:
+    """(root attrs, complete stages in order) of a stored run."""
+    with h5py.File(path, "r") as f:
+        attrs = {k: _py(v) for k, v in f.attrs.items()}
+        stages = []
+        for key in f["stages"]:
+            a = {k: _py(v) for k, v in f["stages"][key].attrs.items()}
+            if a.get("complete"):
+                stages.append(StageInfo(key, a))
+    stages.sort(key=lambda s: s.attrs["index"])
+    return attrs, stages
+
+
+def read_stage(path: str | Path, key: str) -> dict[str, np.ndarray]:
+    """Every dataset of one stage as {"final/positions": array, ...}."""
+    out: dict[str, np.ndarray] = {}
+    with h5py.File(path, "r") as f:
+        g = f["stages"][key]
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[()]
+        g.visititems(visit)
+    return out
+
+
+def read_model(path: str | Path) -> dict[str, np.ndarray]:
+    with h5py.File(path, "r") as f:
+        return {k: f["model"][k][()] for k in f["model"]}
+
+
+def _py(v):
+    if isinstance(v, bytes):
+        return v.decode()
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def is_hdf5(path: str | Path) -> bool:
+    return h5py.is_hdf5(str(path))

@@ -1,0 +1,131 @@
+"""YAML reading that keeps line numbers, and ``--set KEY=VALUE`` overrides.
+
+:class:`LineLoader` is a ``yaml.SafeLoader`` that builds plain Python data
+(dicts, lists, scalars) and records the 1-based line of every mapping key and
+sequence item under its path, e.g. ``("stages", 2, "actions", 0, "nodes")``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+from .errors import Issue, ScenarioError
+
+Path_ = tuple
+
+
+class LineLoader(yaml.SafeLoader):
+    """SafeLoader that also returns ``{path: line}`` for every key and item."""
+
+    def load_with_lines(self) -> tuple[Any, dict[Path_, int]]:
+        try:
+            node = self.get_single_node()
+        finally:
+            self.dispose()
+        lines: dict[Path_, int] = {}
+        if node is None:
+            return None, lines
+        lines[()] = node.start_mark.line + 1
+        return self._walk(node, (), lines), lines
+
+    def _walk(self, node, path: Path_, lines: dict) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            self.flatten_mapping(node)  # merge keys (<<: *anchor)
+            out: dict = {}
+            for key_node, value_node in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if isinstance(key, (list, dict)):
+                    raise yaml.constructor.ConstructorError(None, None, "a mapping key must be a scalar",
+                                                            key_node.start_mark)
+                if key in out:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r} (first given on line {lines[path + (key,)]})",
+                        key_node.start_mark)
+                lines[path + (key,)] = key_node.start_mark.line + 1
+                out[key] = self._walk(value_node, path + (key,), lines)
+            return out
+        if isinstance(node, yaml.SequenceNode):
+            out_l = []
+            for i, item in enumerate(node.value):
+                lines[path + (i,)] = item.start_mark.line + 1
+                out_l.append(self._walk(item, path + (i,), lines))
+            return out_l
+        return self.construct_object(node, deep=True)
+
+
+def load_yaml(text: str, source: str) -> tuple[Any, dict[Path_, int]]:
+    """Parse YAML text; a syntax error becomes a ScenarioError naming the line."""
+    try:
+        return LineLoader(text).load_with_lines()
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line = mark.line + 1 if mark is not None else None
+        msg = " ".join(str(p) for p in (e.context, e.problem) if p) or str(e)
+        raise ScenarioError([Issue(source, line, "", f"malformed YAML: {msg}")]) from None
+    except yaml.YAMLError as e:
+        raise ScenarioError([Issue(source, None, "", f"malformed YAML: {e}")]) from None
+
+
+@dataclass
+class Overrides:
+    """Paths changed by ``--set``: ``{path: "--set a.b=1"}``."""
+
+    by_path: dict[Path_, str] = field(default_factory=dict)
+
+    def origin(self, path: Path_) -> str | None:
+        """The --set argument that produced ``path`` or one of its parents."""
+        for k in range(len(path), -1, -1):
+            arg = self.by_path.get(tuple(path[:k]))
+            if arg is not None:
+                return arg
+        return None
+
+
+def _key(container: Any, part: str):
+    if isinstance(container, list):
+        try:
+            return int(part)
+        except ValueError:
+            return None
+    return part
+
+
+def apply_overrides(data: Any, assignments: list[str], source: str) -> tuple[Any, Overrides]:
+    """Apply ``KEY=VALUE`` assignments (dotted paths, VALUE parsed as YAML) to ``data`` in place."""
+    ov = Overrides()
+    for arg in assignments:
+        label = f"--set {arg}"
+        if "=" not in arg:
+            raise ScenarioError([Issue(label, None, "", "expected KEY=VALUE, e.g. geometry.rods.0.segments=16")])
+        key, text = arg.split("=", 1)
+        parts = [p for p in key.strip().split(".") if p]
+        if not parts:
+            raise ScenarioError([Issue(label, None, "", "empty KEY")])
+        try:
+            value = yaml.safe_load(text) if text.strip() else ""
+        except yaml.YAMLError as e:
+            raise ScenarioError([Issue(label, None, key, f"VALUE is not valid YAML: {e}")]) from None
+        node = data
+        path: list = []
+        for i, part in enumerate(parts):
+            k = _key(node, part)
+            last = i == len(parts) - 1
+            if isinstance(node, list):
+                if k is None or not -len(node) <= k < len(node):
+                    raise ScenarioError([Issue(label, None, ".".join(parts[: i + 1]),
+                                               f"no item {part} (the list has {len(node)} items)")])
+                k = k % len(node)
+            elif not isinstance(node, dict):
+                raise ScenarioError([Issue(label, None, ".".join(parts[:i]), "is not a mapping or a list")])
+            path.append(k)
+            if last:
+                node[k] = value
+            else:
+                if isinstance(node, dict) and k not in node:
+                    node[k] = {}
+                node = node[k]
+        ov.by_path[tuple(path)] = label
+    return data, ov
