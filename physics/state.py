@@ -40,10 +40,11 @@ class Supports:
     clamp_EI: (c,) [N m2] bending rigidity at the clamp.
 
     A clamp fixes the end node (all axes) and its tangent. The tangent is
-    imposed through a ghost node ``G = x_end - l t`` and a half-cell hinge
-    (G, end, neighbour): the classical second-order finite-difference clamp,
-    instead of fixing the neighbour node, which moves the clamp half a segment
-    into the rod (a first-order error).
+    imposed through a ghost node mirrored across the tangent and a half-cell
+    hinge at the end (``physics.terms.bending.ClampBending``): the classical
+    second-order finite-difference clamp, instead of fixing the neighbour
+    node, which moves the clamp half a segment into the rod (a first-order
+    error).
     """
 
     fixed: np.ndarray

@@ -60,8 +60,8 @@ class System:
             terms.append(self.bending)
         self.clamps = None
         if supports.clamp_count:
-            self.clamps = bending_from_clamps(supports.clamp_nodes, supports.target[supports.clamp_nodes[:, 0]],
-                                              supports.clamp_tangent, supports.clamp_length, supports.clamp_EI)
+            self.clamps = bending_from_clamps(supports.clamp_nodes, supports.clamp_tangent, supports.clamp_length,
+                                              supports.clamp_EI)
             terms.append(self.clamps)
         self.links = None
         links = np.flatnonzero(model.link_active)

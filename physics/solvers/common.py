@@ -58,8 +58,11 @@ class NewtonSettings(Settings):
     check_stability: at convergence, count negative eigenvalues of the exact
         Hessian (its inertia); an unstable equilibrium is left downhill along
         the most negative curvature direction up to ``max_escapes`` times.
-    previous_loads: loads in force before this solve, so a failed increment
-        can ramp loads as well as prescribed displacements.
+    axial_continuation: when an increment fails within ``fast_fail_iter``
+        iterations, retry it with softened bars first (see
+        newton._softened_systems) before cutting it back.
+    previous_loads: loads in force before this solve (None: no loads), so a
+        failed increment ramps loads as well as prescribed displacements.
     """
 
     max_iter: int = 100
@@ -70,6 +73,8 @@ class NewtonSettings(Settings):
     exact_hessian_below: float = 1e-4
     check_stability: bool = True
     max_escapes: int = 3
+    axial_continuation: bool = True
+    fast_fail_iter: int = 15
     previous_loads: Loads | None = None
 
 

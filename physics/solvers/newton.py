@@ -23,6 +23,8 @@ secant predictor extrapolates the free degrees of freedom along the path.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
@@ -227,6 +229,30 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
     return res <= settings.tol, x, settings.max_iter, res, "iteration limit", None
 
 
+def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: NewtonSettings) -> list[System]:
+    """Copies of the system with soft bars, for axial-stiffness continuation.
+
+    The trouble of Newton's method with nearly inextensible rods is the ratio
+    r = E A l^2 / E I of axial to bending stiffness per segment: a step that
+    rotates a segment by theta stretches it by l theta^2 / 2, so steps are
+    limited to theta ~ r^-1/2. A rod with r ~ 10 turns freely; its equilibrium
+    is then a good start for the stiff rod, whose shape differs only by the
+    small axial strains. Levels r = 10, 1e3, ... below the model's own r.
+    """
+    if not settings.axial_continuation or model.hinge_count == 0 or not model.bar_active.any():
+        return []
+    on_rod = (model.bar_rod >= 0) & model.bar_active
+    if not on_rod.any():
+        return []
+    r = float(np.median(model.bar_EA[on_rod] * model.bar_rest_length[on_rod] ** 2)) / float(np.median(model.hinge_EI))
+    levels = [10.0 ** k for k in (1, 3)]
+    out = []
+    for target in levels:
+        if target * 10 < r:
+            out.append(System(replace(model, bar_EA=model.bar_EA * (target / r)), supports, loads))
+    return out
+
+
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
           settings: NewtonSettings | None = None) -> tuple[State, Report]:
     """Static equilibrium by Newton's method with incremental prescribed motion."""
@@ -238,11 +264,14 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     fixed = prob.fixed
     start, end = x0[fixed], prob.target[fixed]
     f_new = system.f_ext.copy()
-    f_old = settings.previous_loads.external(model) if settings.previous_loads is not None else f_new
+    # loads ramp from those in force before (none, unless the caller says otherwise)
+    f_old = settings.previous_loads.external(model) if settings.previous_loads is not None else np.zeros_like(f_new)
     ramp_loads = not np.array_equal(f_old, f_new)
     span = float(np.ptp(np.vstack([x0, prob.target]), axis=0).max()) or 1.0
     step_cap = 0.25 * span
 
+    softened = _softened_systems(model, supports, loads, settings)
+    softs = 0
     hist: list[float] = []
     x = x0.copy()
     x_prev, s_prev = None, 0.0
@@ -261,8 +290,21 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
         if x_prev is None or s_done <= s_prev:
             xt = _predictor(system, prob, x, xt)
         system.f_ext = f_old + s_try * (f_new - f_old) if ramp_loads else f_new
-        ok, xn, its, res, why, stable = _iterate(system, prob, xt, settings, hist, iterations, step_cap)
+        fast = replace(settings, max_iter=min(settings.max_iter, settings.fast_fail_iter)) if softened else settings
+        ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap)
         iterations += its
+        for soft in softened if not ok else ():
+            # axial-stiffness continuation: solve with soft bars, then stiffen back in steps
+            soft.f_ext = system.f_ext
+            ok, xs, its, res, why, _ = _iterate(soft, prob, xt, settings, hist, iterations, step_cap)
+            iterations += its
+            if not ok:
+                continue
+            ok, xn, its, res, why, stable = _iterate(system, prob, xs, settings, hist, iterations, step_cap)
+            iterations += its
+            if ok:
+                softs += 1
+                break
         if ok:
             increments += 1
             x_prev, s_prev = x, s_done
@@ -289,7 +331,8 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     if converged:
         reason = (f"converged: residual {final_res:.2e} <= tol {settings.tol:.0e} after {iterations} iterations "
                   f"in {increments} increment{'s' if increments != 1 else ''}"
-                  + (f" ({cutbacks} cut-backs)" if cutbacks else ""))
+                  + (f" ({cutbacks} cut-backs)" if cutbacks else "")
+                  + (f" ({softs} with axial-stiffness continuation)" if softs else ""))
         if stable is False:
             reason += ("; UNSTABLE equilibrium: the Hessian has negative eigenvalues (a straight compressed "
                        "member? give an imperfection to set the buckling direction)")

@@ -15,7 +15,7 @@ assembles the sparse Hessian from a precomputed pattern.
 """
 
 from .axial import Axial
-from .bending import VectorBending, bending_from_hinges, bending_from_clamps
+from .bending import ClampBending, VectorBending, bending_from_clamps, bending_from_hinges
 from .links import Links
 
-__all__ = ["Axial", "VectorBending", "bending_from_hinges", "bending_from_clamps", "Links"]
+__all__ = ["Axial", "ClampBending", "VectorBending", "bending_from_hinges", "bending_from_clamps", "Links"]

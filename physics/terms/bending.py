@@ -20,11 +20,8 @@ static Newton solver cheap. A pre-curved rest shape keeps the curvature
 magnitude |w0| (isotropic, torsion-free, as in the seed); it is smooth except
 where the curvature passes through zero.
 
-A clamp at a rod end (see ``physics.state.Supports``) is the same element
-with a fixed ghost node ``G = x_end - l t`` in place of A and half the
-Voronoi length (the trapezoidal end cell): ``w = (x_nb - 2 x_end + G) / l``,
-``s = 1 / l``, ``c = EI / (2 l)``. It reproduces the classical second-order
-ghost-node clamp of finite differences.
+A clamp at a rod end (see ``physics.state.Supports``) is the same bending
+vector with a ghost node mirrored across the clamp tangent (``ClampBending``).
 
 Generic form used below: ``w = sum_j a_j x_j + offset``, so the force on node j
 is ``-a_j dE/dw`` and the Hessian block (j, k) is ``a_j a_k d2E/dw2`` with
@@ -107,11 +104,60 @@ def bending_from_hinges(hinge_nodes: np.ndarray, rest_length: np.ndarray, EI: np
     return VectorBending(hinge_nodes, coeff, EI * s, rest_w, s, EI)
 
 
-def bending_from_clamps(clamp_nodes: np.ndarray, end_position: np.ndarray, tangent: np.ndarray,
-                        length: np.ndarray, EI: np.ndarray) -> VectorBending:
-    """Ghost-node clamps at rod ends: nodes (end, neighbour), ghost G = end_position - l t."""
-    l = np.asarray(length, float)
-    ghost = end_position - l[:, None] * tangent
-    coeff = np.column_stack([-2.0 / l, 1.0 / l])
-    return VectorBending(clamp_nodes, coeff, EI / (2.0 * l), np.zeros(len(l)), 1.0 / l, EI,
-                         offset=ghost / l[:, None])
+class ClampBending:
+    """A clamped rod end: the ghost-node clamp of finite differences, in vector form.
+
+    The ghost node mirrors the first interior node across the clamp tangent t
+    (the centred slope at the end is then exactly t), so with
+    ``d = x_nb - x_end`` and ``p = (I - t t^T) d`` the end hinge sees
+    ``A + C - 2B = 2 p``. On the trapezoidal half cell of length l/2:
+
+        kappa = 2 |p| / l^2,  energy = EI / 2 kappa^2 l / 2 = EI / l^3 |p|^2
+
+    (the classical second-order clamp ``w_-1 = w_1``). The energy is quadratic
+    in x for a given tangent, so its Hessian is constant.
+    """
+
+    linear = True
+
+    def __init__(self, nodes: np.ndarray, tangent: np.ndarray, length: np.ndarray, EI: np.ndarray):
+        self.nodes = np.asarray(nodes, dtype=np.int64).reshape(-1, 2)
+        t = np.asarray(tangent, float)
+        self.P = np.eye(3)[None] - t[:, :, None] * t[:, None, :]  # (c, 3, 3)
+        self.l = np.asarray(length, float)
+        self.EI = np.asarray(EI, float)
+        self.k = 2.0 * self.EI / self.l**3  # energy = k/2 |p|^2
+
+    def p(self, x: np.ndarray) -> np.ndarray:
+        d = x[self.nodes[:, 1]] - x[self.nodes[:, 0]]
+        return np.einsum("cij,cj->ci", self.P, d)
+
+    def energy(self, x: np.ndarray) -> float:
+        p = self.p(x)
+        return float(0.5 * np.dot(self.k, np.einsum("ij,ij->i", p, p)))
+
+    def element_forces(self, x: np.ndarray) -> np.ndarray:
+        g = self.k[:, None] * self.p(x)  # dE/dd (P is symmetric and idempotent)
+        return np.stack([g, -g], axis=1)
+
+    def element_hessian(self, x: np.ndarray) -> np.ndarray:
+        K = self.k[:, None, None] * self.P
+        H = np.empty((len(self.k), 6, 6))
+        H[:, :3, :3] = K
+        H[:, 3:, 3:] = K
+        H[:, :3, 3:] = -K
+        H[:, 3:, :3] = -K
+        return H
+
+    def curvature(self, x: np.ndarray) -> np.ndarray:
+        return 2.0 * np.linalg.norm(self.p(x), axis=1) / self.l**2
+
+    def bending_moment(self, x: np.ndarray) -> np.ndarray:
+        """(c,) [N m] bending moment at the clamp."""
+        return self.EI * self.curvature(x)
+
+
+def bending_from_clamps(clamp_nodes: np.ndarray, tangent: np.ndarray, length: np.ndarray,
+                        EI: np.ndarray) -> ClampBending:
+    """Clamps at rod ends: nodes (end, neighbour), tangent from the end into the rod."""
+    return ClampBending(clamp_nodes, tangent, length, EI)
