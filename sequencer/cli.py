@@ -1,0 +1,237 @@
+"""Commands ``run-scenario`` and ``scenario-history``: the only code that prints.
+
+Exit codes of run-scenario: 0 success; 1 a stage diverged, did not converge or
+failed an expectation (earlier stages are kept in the file); 2 invalid input
+(nothing written, an existing output file untouched).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ScenarioError
+
+EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
+
+
+def _table(rows: list[list[str]], header: list[str]) -> str:
+    widths = [max(len(str(r[i])) for r in rows + [header]) for i in range(len(header))]
+    line = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
+    return "\n".join([line(header), line(["-" * w for w in widths])] + [line(r) for r in rows])
+
+
+STAGE_HEADER = ["stage", "solver", "converged", "iterations", "residual", "wall_s", "max_disp_m", "max_reaction_N"]
+
+
+def _stage_row(name, solver, converged, iterations, residual, wall, disp, reac) -> list[str]:
+    return [name, solver, "yes" if converged else "NO", str(iterations), f"{residual:.2e}", f"{wall:.2f}",
+            f"{disp:.4g}", f"{reac:.4g}"]
+
+
+# ------------------------------------------------------------ run-scenario
+def run_scenario_main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="run-scenario", description="Run a staged form-finding scenario.")
+    p.add_argument("scenario", help="a scenario YAML file, or the file name of a bundled scenario")
+    p.add_argument("-o", "--output", help="output HDF5 file (default: results/<scenario name>.h5)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario field by dotted path, e.g. geometry.rods.0.segments=16")
+    p.add_argument("--resume", action="store_true", help="continue from the last completed stage in the output")
+    p.add_argument("--quiet", action="store_true", help="print only errors and the final line")
+    p.add_argument("--check", action="store_true", help="validate only, do not solve (reserved; validates)")
+    args = p.parse_args(argv)
+
+    from .runner import run
+    from .schema import load_scenario
+
+    try:
+        loaded = load_scenario(args.scenario, args.overrides)
+    except ScenarioError as e:
+        print(f"error: invalid scenario\n{e}", file=sys.stderr)
+        return EXIT_INVALID
+    if args.check:
+        print(f"{args.scenario}: valid ({len(loaded.spec.stages)} stages, {loaded.compiled.model.node_count} nodes)")
+        return EXIT_OK
+    out = Path(args.output) if args.output else Path("results") / f"{loaded.spec.name}.h5"
+    if args.resume and out.exists():
+        from .store import is_hdf5
+        if not is_hdf5(out):
+            print(f"error: cannot resume: {out} is not an HDF5 file", file=sys.stderr)
+            return EXIT_INVALID
+
+    tty = sys.stdout.isatty()
+
+    def progress(ev) -> None:
+        if args.quiet:
+            return
+        if ev.kind == "resumed":
+            print(f"resuming {out}: {ev.index} stage(s) already done", flush=True)
+        elif ev.kind == "stage_start" and tty:
+            print(f"[{ev.index + 1}/{ev.stage_count}] {ev.name} ...", end="\r", flush=True)
+        elif ev.kind == "increment" and tty:
+            print(f"[{ev.index + 1}/{ev.stage_count}] {ev.name} increment {ev.increment}/{ev.increments}",
+                  end="\r", flush=True)
+        elif ev.kind == "stage_end":
+            r = ev.result
+            state = "converged" if r.converged else "FAILED"
+            print(f"[{ev.index + 1}/{ev.stage_count}] {ev.name}: {state}, {r.iterations} iterations, "
+                  f"residual {r.residual:.2e}, {r.wall_s:.2f} s" + (" " * 10 if tty else ""), flush=True)
+
+    try:
+        result = run(loaded, out, resume=args.resume, progress=progress)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished stages are kept in {out} (marked incomplete); "
+              f"continue with --resume", file=sys.stderr)
+        return 130
+    if not args.quiet and result.stages:
+        rows = [_stage_row(r.name, r.solver, r.converged, r.iterations, r.residual, r.wall_s, r.max_displacement,
+                           r.max_reaction) for r in result.stages]
+        print()
+        print(_table(rows, STAGE_HEADER))
+    if not result.ok:
+        print(f"error: {result.message}", file=sys.stderr)
+        print(f"stages up to the failure are kept in {out}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+# -------------------------------------------------------- scenario-history
+def scenario_history_main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="scenario-history", description="Review a stored scenario run (HDF5).")
+    p.add_argument("run", help="an HDF5 file written by run-scenario")
+    p.add_argument("--stage", help="show one stage in detail (its name or NN_name)")
+    p.add_argument("--plot", metavar="OUT.png", help="draw each stage's geometry (top, front, side) and convergence")
+    p.add_argument("--export", choices=["csv", "json"], help="export each stage's final geometry next to RUN")
+    args = p.parse_args(argv)
+
+    from . import store
+
+    path = Path(args.run)
+    if not path.is_file() or not store.is_hdf5(path):
+        print(f"error: {path} is not an HDF5 file written by run-scenario", file=sys.stderr)
+        return EXIT_INVALID
+    try:
+        attrs, stages = store.read_run(path)
+    except (KeyError, OSError) as e:
+        print(f"error: {path} is not a scenario run: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    print(f"{path}: scenario sha256 {str(attrs.get('scenario_sha256', ''))[:12]}, version {attrs.get('version')}, "
+          f"created {attrs.get('created')}, {'complete' if attrs.get('complete') else 'INCOMPLETE'}")
+    rows = [_stage_row(s.attrs["name"], s.attrs["solver"], s.attrs["converged"], s.attrs["iterations"],
+                       s.attrs["residual"], s.attrs["wall_s"], s.attrs["max_displacement"], s.attrs["max_reaction"])
+            for s in stages]
+    print(_table(rows, STAGE_HEADER) if rows else "(no finished stages)")
+
+    if args.stage:
+        match = [s for s in stages if args.stage in (s.attrs["name"], s.key)]
+        if not match:
+            from .errors import unknown
+            print(f"error: {unknown('stage', args.stage, [s.attrs['name'] for s in stages])}", file=sys.stderr)
+            return EXIT_INVALID
+        s = match[0]
+        d = store.read_stage(path, s.key)
+        print(f"\nstage {s.key}: {s.attrs['reason']}")
+        if s.attrs.get("failures"):
+            print(f"  failed expectations:\n    " + str(s.attrs["failures"]).replace("\n", "\n    "))
+        res = d["history/residual"]
+        pick = np.unique(np.linspace(0, len(res) - 1, min(len(res), 12)).astype(int)) if len(res) else []
+        print("  convergence (iteration: relative residual): "
+              + ", ".join(f"{i}: {res[i]:.2e}" for i in pick))
+        N, M, R = d["final/axial_force"], d["final/bending_moment"], d["final/reactions"]
+        if N.size:
+            print(f"  axial force [N]: max tension {N.max():.4g} (bar {int(N.argmax())}), "
+                  f"max compression {N.min():.4g} (bar {int(N.argmin())})")
+        if M.size:
+            print(f"  bending moment [N m]: max |M| {np.abs(M).max():.4g} (hinge {int(np.abs(M).argmax())})")
+        rn = np.linalg.norm(R, axis=1)
+        sup = np.flatnonzero(d["supports/fixed"].any(axis=1))
+        print(f"  reactions [N]: sum {np.round(R.sum(axis=0), 6).tolist()}, max {rn.max():.4g} "
+              f"(node {int(rn.argmax())}), {sup.size} supported nodes")
+        print(f"  frames stored: {d['frames/positions'].shape[0]}; max displacement "
+              f"{s.attrs['max_displacement']:.4g} m; max utilisation {s.attrs['max_utilisation']:.3g}")
+
+    if args.plot:
+        _plot(path, stages, Path(args.plot))
+        print(f"wrote {args.plot}")
+    if args.export:
+        for f in _export(path, stages, args.export):
+            print(f"wrote {f}")
+    return EXIT_OK
+
+
+def _plot(path: Path, stages, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import store
+
+    model = store.read_model(path)
+    rods = model["rod_nodes"]
+    views = [("top (x-y)", 0, 1), ("front (x-z)", 0, 2), ("side (y-z)", 1, 2)]
+    n = max(len(stages), 1)
+    fig, axes = plt.subplots(n, 4, figsize=(16, 3.2 * n), squeeze=False)
+    for row, s in enumerate(stages):
+        d = store.read_stage(path, s.key)
+        x = d["final/positions"]
+        bars = d["model/bar_nodes"][d["model/bar_active"].astype(bool)]
+        for col, (title, a, b) in enumerate(views):
+            ax = axes[row, col]
+            for r in rods:
+                idx = r[r >= 0]
+                ax.plot(x[idx, a], x[idx, b], "-", lw=1.2, color="tab:blue")
+            free = bars[np.isin(bars, np.concatenate([r[r >= 0] for r in rods]), invert=True).any(axis=1)] \
+                if len(bars) else bars
+            for e in free:
+                ax.plot(x[e, a], x[e, b], "-", lw=0.8, color="tab:red")
+            fixed = d["supports/fixed"].any(axis=1)
+            ax.plot(x[fixed, a], x[fixed, b], "^", ms=5, color="k")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_title(f"{s.attrs['name']}: {title}", fontsize=9)
+        ax = axes[row, 3]
+        res = d["history/residual"]
+        if res.size:
+            ax.semilogy(np.arange(res.size), np.maximum(res, 1e-300), "-", lw=1)
+        ax.set_title(f"{s.attrs['name']}: residual", fontsize=9)
+        ax.set_xlabel("iteration")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=80)
+    plt.close(fig)
+
+
+def _export(path: Path, stages, fmt: str) -> list[Path]:
+    from . import store
+
+    model = store.read_model(path)
+    names = [str(n.decode() if isinstance(n, bytes) else n) for n in model["rod_names"]]
+    out = []
+    for s in stages:
+        x = store.read_stage(path, s.key)["final/positions"]
+        f = path.with_name(f"{path.stem}.{s.key}.{fmt}")
+        if fmt == "csv":
+            with f.open("w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["rod", "index", "node", "x", "y", "z"])
+                for name, r in zip(names, model["rod_nodes"]):
+                    for k, node in enumerate(r[r >= 0]):
+                        w.writerow([name, k, int(node), *(f"{v:.17g}" for v in x[node])])
+        else:
+            rods = {name: x[r[r >= 0]].tolist() for name, r in zip(names, model["rod_nodes"])}
+            f.write_text(json.dumps({"stage": s.attrs["name"], "positions": x.tolist(), "rods": rods}))
+        out.append(f)
+    return out
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(run_scenario_main())
