@@ -38,8 +38,8 @@ class Strict(BaseModel):
             if bad:
                 k = bad[0]
                 raise PydanticCustomError(
-                    "unknown_key", "unknown key {key!r}{hint} (valid keys: {valid})",
-                    {"key": str(k), "hint": suggest(str(k), valid), "valid": ", ".join(valid)})
+                    "unknown_key", "unknown key {key}{hint} (valid keys: {valid})",
+                    {"key": repr(str(k)), "hint": suggest(str(k), valid), "valid": ", ".join(valid)})
         return data
 
 

@@ -350,7 +350,7 @@ def _message(err: dict) -> tuple[str, tuple]:
     kind = err["type"]
     ctx = err.get("ctx") or {}
     if kind == "unknown_key":
-        return err["msg"], (ctx.get("key"),)
+        return err["msg"], (ctx.get("key", "")[1:-1],)
     if kind == "union_tag_invalid":
         tag = ctx.get("tag")
         disc = str(ctx.get("discriminator", "")).strip("'")

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import re
+
 import yaml
 
 from .errors import Issue, ScenarioError
@@ -18,7 +20,11 @@ Path_ = tuple
 
 
 class LineLoader(yaml.SafeLoader):
-    """SafeLoader that also returns ``{path: line}`` for every key and item."""
+    """SafeLoader that also returns ``{path: line}`` for every key and item.
+
+    Booleans are YAML 1.2's ``true``/``false`` only: ``on``, ``off``, ``yes``
+    and ``no`` stay strings (so ``on: false`` is a key named "on").
+    """
 
     def load_with_lines(self) -> tuple[Any, dict[Path_, int]]:
         try:
@@ -54,6 +60,20 @@ class LineLoader(yaml.SafeLoader):
                 out_l.append(self._walk(item, path + (i,), lines))
             return out_l
         return self.construct_object(node, deep=True)
+
+
+LineLoader.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.copy().items()
+}
+LineLoader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                                 list("tTfF"))
+
+
+def parse_value(text: str) -> Any:
+    """One YAML value with the same rules as the scenario file (for --set VALUE)."""
+    value, _ = LineLoader(text).load_with_lines()
+    return value
 
 
 def load_yaml(text: str, source: str) -> tuple[Any, dict[Path_, int]]:
@@ -105,7 +125,7 @@ def apply_overrides(data: Any, assignments: list[str], source: str) -> tuple[Any
         if not parts:
             raise ScenarioError([Issue(label, None, "", "empty KEY")])
         try:
-            value = yaml.safe_load(text) if text.strip() else ""
+            value = parse_value(text) if text.strip() else ""
         except yaml.YAMLError as e:
             raise ScenarioError([Issue(label, None, key, f"VALUE is not valid YAML: {e}")]) from None
         node = data
