@@ -1,0 +1,110 @@
+"""HDF5 contract, determinism, interruption and resume (sequencer.store + runner)."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+
+from sequencer import load_scenario, run
+
+
+@pytest.fixture(scope="module")
+def elastica():
+    return load_scenario("elastica.yaml")
+
+
+def test_layout(tmp_path, elastica):
+    out = tmp_path / "e.h5"
+    assert run(elastica, out).ok
+    with h5py.File(out, "r") as f:
+        a = f.attrs
+        assert a["complete"] and a["scenario"] == elastica.text and a["scenario_sha256"] == elastica.sha256
+        assert "version" in a and "created" in a
+        m = f["model"]
+        n = m["node_positions0"].shape[0]
+        assert m["node_positions0"].shape == (17, 3) and m["node_mass"].shape == (17,)
+        assert m["rod_nodes"].shape == (1, 17) and list(m["rod_names"].asstr()[()]) == ["strip"]
+        assert m["bar_nodes"].shape == (16, 2) and m["hinge_nodes"].shape == (15, 3)
+        assert list(f["stages"]) == ["00_pin-ends", "01_buckle", "02_self-weight"]
+        g = f["stages/01_buckle"]
+        for k in ("name", "index", "solver", "converged", "reason", "iterations", "residual", "wall_s"):
+            assert k in g.attrs
+        assert g.attrs["solver"] == "newton" and g.attrs["converged"] and g.attrs["index"] == 1
+        fp = g["frames/positions"]
+        assert fp.ndim == 3 and fp.shape[1:] == (n, 3) and fp.compression == "gzip" and fp.chunks is not None
+        assert g["frames/iteration"].shape == (fp.shape[0],)
+        assert g["history/residual"].shape[0] >= g.attrs["iterations"]
+        assert g["final/positions"].shape == (n, 3) and g["final/reactions"].shape == (n, 3)
+        assert g["final/axial_force"].shape == (16,) and g["final/bending_moment"].shape == (15,)
+        assert g["supports/fixed"].shape == (n, 3) and g["loads/force"].shape == (n, 3)
+        assert f["stages/02_self-weight/loads/gravity"][()].tolist() == [0, 0, -9.81]
+
+
+def _datasets(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda k, o: out.__setitem__(k, o[()]) if isinstance(o, h5py.Dataset) else None)
+    return out
+
+
+def test_same_scenario_same_datasets(tmp_path, elastica):
+    run(elastica, tmp_path / "a.h5")
+    run(elastica, tmp_path / "b.h5")
+    a, b = _datasets(tmp_path / "a.h5"), _datasets(tmp_path / "b.h5")
+    assert a.keys() == b.keys() and len(a) > 20
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+
+
+class Boom(Exception):
+    pass
+
+
+def test_interrupt_keeps_finished_stages_and_resume_equals_uninterrupted(tmp_path, elastica):
+    full = tmp_path / "full.h5"
+    run(elastica, full)
+    part = tmp_path / "part.h5"
+
+    def interrupt(ev):
+        if ev.kind == "stage_start" and ev.index == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(elastica, part, progress=interrupt)
+    with h5py.File(part, "r") as f:
+        assert not f.attrs["complete"]
+        assert list(f["stages"]) == ["00_pin-ends", "01_buckle"]
+        assert f["stages/01_buckle"].attrs["complete"]
+    events = []
+    r = run(elastica, part, resume=True, progress=events.append)
+    assert r.ok and r.resumed_stages == 2 and [s.name for s in r.stages] == ["self-weight"]
+    assert events[0].kind == "resumed"
+    a, b = _datasets(full), _datasets(part)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k  # bitwise, including the final positions
+    with h5py.File(part, "r") as f:
+        assert f.attrs["complete"]
+
+
+def test_resume_refuses_a_different_scenario(tmp_path, elastica):
+    from sequencer import ScenarioError
+
+    out = tmp_path / "e.h5"
+    run(elastica, out)
+    other = load_scenario("elastica.yaml", ["geometry.rods.0.segments=8"])
+    with pytest.raises(ScenarioError, match="different scenario"):
+        run(other, out, resume=True)
+
+
+def test_only_store_imports_h5py_and_physics_imports_neither():
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    for p in (root / "sequencer").glob("*.py"):
+        text = p.read_text()
+        assert ("import h5py" in text) == (p.name == "store.py"), p.name
+        assert "print(" not in text or p.name == "cli.py", p.name
+    for p in (root / "physics").rglob("*.py"):
+        assert "import yaml" not in p.read_text() and "import h5py" not in p.read_text(), p.name
