@@ -17,9 +17,10 @@ from .state import Loads, Report, State, Supports
 from .solvers import SOLVERS, solve, settings_for
 from .solvers.common import DynamicRelaxationSettings, NewtonSettings, Settings, VerletSettings
 from .outputs import Results, evaluate, imperfection
+from . import closed_form
 
 __all__ = [
     "Material", "Section", "ModelBuilder", "Model", "Supports", "Loads", "State", "Report",
     "solve", "SOLVERS", "settings_for", "Settings", "NewtonSettings", "DynamicRelaxationSettings",
-    "VerletSettings", "Results", "evaluate", "imperfection",
+    "VerletSettings", "Results", "evaluate", "imperfection", "closed_form",
 ]

@@ -52,9 +52,11 @@ class NewtonSettings(Settings):
 
     max_cutbacks: how many times a failed increment may be halved.
     second_order: give each line-search point a second-order correction (see newton._corrected_search).
-    geometric_stiffness: "auto" uses the Gauss-Newton matrix (no axial geometric
-        stiffness) for scenes with bending while the residual is above
-        ``exact_hessian_below``, then the exact Hessian; or "exact", "tension", "none".
+    geometric_stiffness: "auto" uses, while the residual is above
+        ``exact_hessian_below``, the Gauss-Newton matrix (no axial geometric
+        stiffness) for scenes with bending and only the tensile geometric
+        stiffness for cable nets and trusses, then the exact Hessian; or
+        "exact", "tension", "none" throughout.
     check_stability: at convergence, count negative eigenvalues of the exact
         Hessian (its inertia); an unstable equilibrium is left downhill along
         the most negative curvature direction up to ``max_escapes`` times.
@@ -127,11 +129,17 @@ class Problem:
     def free_count(self) -> int:
         return int(self.free_flat.sum())
 
+    noise: float = 0.0  # [N] round-off floor of the net force
+
     def residual(self, f: np.ndarray, scale: float) -> float:
+        """max |f| over free dofs / force scale; 0 once |f| is at the round-off floor ``noise``."""
         ff = f.reshape(-1)[self.free_flat]
         if ff.size == 0:
             return 0.0
-        return float(np.abs(ff).max()) / max(scale, 1e-300)
+        worst = float(np.abs(ff).max())
+        if worst <= self.noise:
+            return 0.0
+        return worst / max(scale, 1e-300)
 
     def apply_targets(self, x: np.ndarray) -> np.ndarray:
         return np.where(self.fixed, self.target, x)
@@ -167,7 +175,17 @@ def prepare(model: Model, supports: Supports, loads: Loads, x: np.ndarray, setti
     free_flat = ~fixed.reshape(-1)
     dof_index = np.full(free_flat.size, -1, np.int64)
     dof_index[free_flat] = np.arange(int(free_flat.sum()))
-    return Problem(system, fixed, target, free_flat, dof_index, axis)
+    return Problem(system, fixed, target, free_flat, dof_index, axis, noise=force_noise(model, x))
+
+
+def force_noise(model: Model, x: np.ndarray) -> float:
+    """[N] round-off floor of a net force: a spring force k (L - L0) with k L ~ E A carries
+    an error of about eps * E A, and some hundred such terms meet at a node."""
+    eps = np.finfo(float).eps
+    ea = float(model.bar_EA[model.bar_active].max()) if model.bar_active.any() else 0.0
+    span = float(np.ptp(x, axis=0).max()) if x.size else 0.0
+    kl = float(model.link_stiffness[model.link_active].max()) * span if model.link_active.any() else 0.0
+    return 100.0 * eps * max(ea, kl)
 
 
 class Clock:

@@ -23,7 +23,7 @@ from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
 from .common import Clock, DynamicRelaxationSettings, harmonic_spread, initial_position, prepare
-from .explicit import DivergenceGuard
+from .explicit import DivergenceGuard, energy_scale
 
 
 def fictitious_mass(system: System, x: np.ndarray, dt: float, mass_factor: float) -> np.ndarray:
@@ -44,7 +44,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     dt = float(settings.dt)
     m = fictitious_mass(system, x, dt, settings.mass_factor)
     span = float(np.ptp(x, axis=0).max()) or 1.0
-    guard = DivergenceGuard(system, span)
+    guard = DivergenceGuard(system, span, energy_scale(system, x))
     v = np.zeros_like(x)
     ke_prev = 0.0
     last_update = 0

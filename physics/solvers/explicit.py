@@ -18,8 +18,9 @@ from .common import strain_guard
 class DivergenceGuard:
     """Watches an explicit integration; ``check`` returns a cause in words, or None."""
 
-    def __init__(self, system: System, span: float, window: int = 40, growth: float = 1e6):
+    def __init__(self, system: System, span: float, energy_scale: float, window: int = 40, growth: float = 1e6):
         self.system = system
+        self.energy_scale = energy_scale  # [J] the potential energy the motion started with
         self.span = span
         self.window = window
         self.growth = growth
@@ -35,10 +36,19 @@ class DivergenceGuard:
         if len(self.ke) == self.ke.maxlen:
             first, last = self.ke[0], self.ke[-1]
             ks = np.fromiter(self.ke, float)
-            if first > 0 and last > self.growth * first and np.all(np.diff(ks) >= 0):
+            # growth from rest is normal; growth to a kinetic energy beyond what the start could release is not
+            if (first > 0 and last > self.growth * first and np.all(np.diff(ks) >= 0)
+                    and last > self.energy_scale):
                 return f"kinetic energy grew {last / first:.1e}x in {self.window} steps"
+        if ke > 10.0 * self.energy_scale:
+            return f"kinetic energy {ke:.3g} J exceeds 10x the energy available at the start ({self.energy_scale:.3g} J)"
         if step_max > 0.5 * self.span:
             return f"a node moved {step_max:.3g} m in one step, more than half the structure's size {self.span:.3g} m"
         if it % 25 == 0:
             return strain_guard(self.system, x)
         return None
+
+
+def energy_scale(system: System, x: np.ndarray) -> float:
+    """[J] energy scale at the start: strain energy plus the magnitude of the load potential."""
+    return system.internal_energy(x) + abs(float(np.vdot(system.f_ext, x))) + 1e-300

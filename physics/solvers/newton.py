@@ -170,7 +170,8 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
     free = prob.free_flat
     mu = 0.0
     escapes = 0
-    gauss_newton = settings.geometric_stiffness == "auto" and system.bending is not None
+    # far from equilibrium: no geometric stiffness with bending (Gauss-Newton), only its tensile part without
+    far_mode = "none" if system.bending is not None else "tension"
     for it in range(settings.max_iter):
         f, scale = system.forces(x)
         res = prob.residual(f, scale)
@@ -197,7 +198,7 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
             return False, x, it, res, f"diverged: {guard}", None
         r = f.reshape(-1)[free]
         if settings.geometric_stiffness == "auto":
-            mode = "none" if gauss_newton and res > settings.exact_hessian_below else "exact"
+            mode = far_mode if res > settings.exact_hessian_below else "exact"
         else:
             mode = settings.geometric_stiffness
         H = system.hessian(x, prob.dof_index, mode)
@@ -239,12 +240,17 @@ def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: 
     is then a good start for the stiff rod, whose shape differs only by the
     small axial strains. Levels r = 10, 1e3, ... below the model's own r.
     """
-    if not settings.axial_continuation or model.hinge_count == 0 or not model.bar_active.any():
+    if not settings.axial_continuation or not model.bar_active.any():
         return []
     on_rod = (model.bar_rod >= 0) & model.bar_active
-    if not on_rod.any():
-        return []
-    r = float(np.median(model.bar_EA[on_rod] * model.bar_rest_length[on_rod] ** 2)) / float(np.median(model.hinge_EI))
+    if model.hinge_count and on_rod.any():
+        r = float(np.median(model.bar_EA[on_rod] * model.bar_rest_length[on_rod] ** 2)) / float(np.median(model.hinge_EI))
+    else:
+        # a cable net or chain: the ratio of E A to the load it carries (its strain is 1 / r)
+        load = float(np.abs(loads.external(model)).sum())
+        if load <= 0:
+            return []
+        r = float(np.median(model.bar_EA[model.bar_active])) / load
     levels = [10.0 ** k for k in (1, 3)]
     out = []
     for target in levels:

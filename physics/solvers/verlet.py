@@ -17,7 +17,7 @@ from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
 from .common import Clock, VerletSettings, harmonic_spread, initial_position, prepare, stable_time_step
-from .explicit import DivergenceGuard
+from .explicit import DivergenceGuard, energy_scale
 
 
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
@@ -40,7 +40,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     v0 = state.velocity if state is not None and state.velocity is not None else np.zeros_like(x)
     x_prev = x - dt * np.where(fixed, 0.0, v0)
     span = float(np.ptp(x, axis=0).max()) or 1.0
-    guard = DivergenceGuard(system, span)
+    guard = DivergenceGuard(system, span, energy_scale(system, x))
     res_hist, ke_hist = [], []
     reason, converged, diverged = "", False, False
     res = float("nan")
