@@ -159,7 +159,8 @@ def check_expectations(stage: Stage, ctx: Context, r: StageResult) -> list[str]:
     return out
 
 
-def run_stage(loaded: LoadedScenario, index: int, ctx0: Context) -> tuple[StageResult, Context]:
+def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
+              progress: Callable[[Event], None] | None = None) -> tuple[StageResult, Context]:
     """Solve one stage from the context at its start; returns its result and the context at its end."""
     stage = loaded.spec.stages[index]
     plan = loaded.compiled.stages[index]
@@ -189,6 +190,9 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context) -> tuple[StageR
         converged, reason, residual = rep.converged, rep.reason, rep.residual
         if N > 1:
             reason = f"increment {j}/{N}: {reason}"
+        if progress:
+            progress(Event("increment", index, stage.name, len(loaded.spec.stages), increment=j, increments=N,
+                           converged=rep.converged, iterations=rep.iterations, residual=rep.residual))
         if not rep.converged:
             break
     res = evaluate(ctx.model, ctx.supports, ctx.loads, x)
@@ -265,7 +269,7 @@ def run(loaded: LoadedScenario, out: str | Path | None = None, resume: bool = Fa
             if progress:
                 progress(Event("stage_start", i, stages[i].name, len(stages),
                                increments=loaded.compiled.stages[i].increments))
-            r, ctx = run_stage(loaded, i, ctx)
+            r, ctx = run_stage(loaded, i, ctx, progress)
             if writer is not None:
                 writer.write_stage(r)
             results.append(r)
