@@ -60,7 +60,7 @@ def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, steps: int =
        root of the shortening where a linear predictor would throw the rod
        far sideways.
     """
-    if not np.any(xt != x):
+    if not np.any(xt != x) or prob.free_count == 0:
         return xt
     out = harmonic_spread(system, prob, x, xt)
     H = system.hessian(x, prob.dof_index)

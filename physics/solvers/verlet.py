@@ -37,6 +37,8 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     zeta = float(settings.damping)
     dt_est = stable_time_step(rs[~fixed], m[~fixed], zeta)
     dt = settings.dt if settings.dt is not None else settings.safety * dt_est
+    if not np.isfinite(dt):  # nothing free to move: any step is stable
+        dt = 1.0
     v0 = state.velocity if state is not None and state.velocity is not None else np.zeros_like(x)
     x_prev = x - dt * np.where(fixed, 0.0, v0)
     span = float(np.ptp(x, axis=0).max()) or 1.0
