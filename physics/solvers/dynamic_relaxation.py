@@ -27,9 +27,11 @@ from .explicit import DivergenceGuard, energy_scale
 
 
 def fictitious_mass(system: System, x: np.ndarray, dt: float, mass_factor: float) -> np.ndarray:
-    rs = system.stiffness_row_sum(x)
+    # one mass per node, from its stiffest direction: a segment that rotates carries its axial
+    # stiffness into the other directions, so per-direction masses from the start go unstable
+    rs = system.stiffness_row_sum(x).max(axis=1, keepdims=True)
     floor = max(float(rs.max()) * 1e-12, 1e-300)
-    return mass_factor * dt * dt / 4.0 * np.maximum(rs, floor)
+    return np.repeat(mass_factor * dt * dt / 4.0 * np.maximum(rs, floor), 3, axis=1)
 
 
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,

@@ -50,5 +50,8 @@ class DivergenceGuard:
 
 
 def energy_scale(system: System, x: np.ndarray) -> float:
-    """[J] energy scale at the start: strain energy plus the magnitude of the load potential."""
-    return system.internal_energy(x) + abs(float(np.vdot(system.f_ext, x))) + 1e-300
+    """[J] energy the motion can draw on: strain energy at the start plus the work of the
+    loads over a displacement as large as the structure (a tip load normal to a rod has
+    f . x = 0 at the start, yet does work as soon as the rod bends)."""
+    span = float(np.ptp(x, axis=0).max()) if x.size else 0.0
+    return system.internal_energy(x) + float(np.abs(system.f_ext).sum()) * span + 1e-300
