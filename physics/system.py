@@ -1,8 +1,10 @@
 """The assembled system: active terms of a model under given supports and loads.
 
 ``System`` gathers the force terms a scene actually uses (a cable net has no
-bending term, a model without links no link term), scatters element forces
-with one ``np.bincount`` per axis, and assembles sparse Hessians from a
+bending term, a model without links no link term). Every term is linear in
+a strain-like vector ``y = B x`` (bar vectors, bending vectors), so forces
+are ``-B^T g(B x)``: two sparse products per evaluation. Sparse Hessians are
+assembled from a
 pattern computed once: each element entry's place in the CSR data array is
 precomputed, so an assembly is a single weighted ``bincount``.
 
@@ -72,16 +74,26 @@ class System:
         self.terms = terms
         self.f_ext = loads.external(model)
         self._scatter_nodes = np.concatenate([t.nodes.ravel() for t in terms]) if terms else np.zeros(0, np.int64)
+        # operator form: y = B x stacks every term's strain-like vectors; forces = -B^T g(y)
+        if terms:
+            self._B = sp.vstack([t.operator(n) for t in terms]).tocsr()
+            self._BT = self._B.T.tocsr()
+            counts = np.cumsum([0] + [t.nodes.shape[0] for t in terms])
+            self._slices = [slice(int(a), int(b)) for a, b in zip(counts[:-1], counts[1:])]
+            self._coef_max = [np.broadcast_to(np.asarray(t.coef_max, float), (t.nodes.shape[0], 1)) for t in terms]
         self._patterns: dict[bytes, _Pattern] = {}
         self._linear_hessian: dict[int, np.ndarray] = {}
 
     # ------------------------------------------------------------- evaluation
     def energy(self, x: np.ndarray) -> float:
         """Total potential energy [J]: strain energy minus the work of the external forces."""
-        return sum(t.energy(x) for t in self.terms) - float(np.vdot(self.f_ext, x))
+        return self.internal_energy(x) - float(np.vdot(self.f_ext, x))
 
     def internal_energy(self, x: np.ndarray) -> float:
-        return sum(t.energy(x) for t in self.terms)
+        if not self.terms:
+            return 0.0
+        y = self._B @ x
+        return sum(t.energy_from(y[sl]) for t, sl in zip(self.terms, self._slices))
 
     def element_forces(self, x: np.ndarray) -> np.ndarray:
         """(E, 3) all element node forces, in the order of ``_scatter_nodes``."""
@@ -90,13 +102,29 @@ class System:
         return np.concatenate([t.element_forces(x).reshape(-1, 3) for t in self.terms])
 
     def forces(self, x: np.ndarray) -> tuple[np.ndarray, float]:
-        """(n, 3) [N] net force (internal + external) on every node, and the force scale [N]."""
+        """(n, 3) [N] net force (internal + external) on every node, and the force scale [N].
+
+        The force scale is the largest component of any applied force or of
+        any element's force on one of its nodes. Computed in operator form:
+        two sparse products, no per-element scatter.
+        """
+        if not self.terms:
+            return self.f_ext.copy(), self.f_ext_scale
+        y = self._B @ x
+        gs = [t.force_from(y[sl]) for t, sl in zip(self.terms, self._slices)]
+        scale = self.f_ext_scale
+        for g, cm in zip(gs, self._coef_max):
+            if g.size:
+                scale = max(scale, float((np.abs(g) * cm).max()))
+        f = self.f_ext - self._BT @ (np.concatenate(gs) if len(gs) > 1 else gs[0])
+        return f, scale
+
+    def forces_by_elements(self, x: np.ndarray) -> np.ndarray:
+        """(n, 3) [N] net force from the per-element forces (a reference for ``forces``)."""
         fe = self.element_forces(x)
         idx = self._scatter_nodes
         f = np.column_stack([np.bincount(idx, weights=fe[:, k], minlength=self.n) for k in range(3)])
-        f += self.f_ext
-        scale = max(float(np.abs(fe).max()) if fe.size else 0.0, self.f_ext_scale)
-        return f, scale
+        return f + self.f_ext
 
     @cached_property
     def f_ext_scale(self) -> float:

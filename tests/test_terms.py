@@ -104,3 +104,27 @@ def test_bending_vector_identity(phi):
     term = bending_from_hinges(np.array([[0, 1, 2]]), np.array([[l, l]]), np.array([1.0]), np.zeros(1))
     kappa = term.curvature(np.vstack([A, B, C]))[0]
     assert kappa == pytest.approx(2 * np.sin(phi / 2) / l, rel=1e-12)
+
+
+def test_system_forces_and_energy_equal_the_sum_of_the_terms():
+    """The operator-form evaluation in System matches the per-element terms on a mixed model."""
+    from physics import Loads, Material, ModelBuilder, Section, Supports
+    from physics.system import System
+
+    b = ModelBuilder()
+    mat = Material(E=1e9, density=500.0)
+    r0 = b.add_rod(rng.normal(size=(6, 3)), mat, Section.rectangle(0.05, 0.01), rest="given")
+    r1 = b.add_rod([[0, 0, 0], [1, 0.2, 0.1]], mat, Section.circle(0.02), segments=5, rest="straight")
+    n0, n1 = b.rod_nodes(r0), b.rod_nodes(r1)
+    b.add_cable(n0[0], n1[-1], mat, Section.area_only(1e-5), rest_length=0.5)
+    b.add_link(n0[2], n1[3])
+    model = b.finalize()
+    supports = Supports.free(model).clamp(model, n1[0], tangent=[0.0, 1.0, 0.0])
+    loads = Loads.none(model).with_gravity().with_force(n0[-1], [1.0, 2.0, 3.0])
+    system = System(model, supports, loads)
+    x = model.node_position0 + 0.05 * rng.normal(size=model.node_position0.shape)
+    f, scale = system.forces(x)
+    np.testing.assert_allclose(f, system.forces_by_elements(x), rtol=1e-12, atol=1e-9 * scale)
+    assert scale == pytest.approx(max(np.abs(system.element_forces(x)).max(), np.abs(system.f_ext).max()))
+    energy = sum(t.energy(x) for t in system.terms) - float(np.vdot(system.f_ext, x))
+    assert system.energy(x) == pytest.approx(energy, rel=1e-12)

@@ -18,6 +18,7 @@ matrix used by the static solver in its first iterations.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 
 class Axial:
@@ -29,6 +30,34 @@ class Axial:
         self.k = np.asarray(EA, float) / self.rest_length
         self.tension_only = np.asarray(tension_only, bool)
         self.any_tension_only = bool(self.tension_only.any())
+
+    # --- operator form used by System: d = B x, forces = -B^T g(d)
+    def operator(self, n: int) -> sp.csr_matrix:
+        """(e, n) incidence: row k is x_b - x_a of element k."""
+        e = self.nodes.shape[0]
+        rows = np.repeat(np.arange(e), 2)
+        vals = np.tile([-1.0, 1.0], e)
+        return sp.csr_matrix((vals, (rows, self.nodes.ravel())), shape=(e, n))
+
+    coef_max = 1.0
+
+    def _N(self, L: np.ndarray) -> np.ndarray:
+        N = self.k * (L - self.rest_length)
+        if self.any_tension_only:
+            N = np.where(self.tension_only & (N < 0), 0.0, N)
+        return N
+
+    def force_from(self, d: np.ndarray) -> np.ndarray:
+        """(e, 3) [N] generalized force N d / L (the force on node a)."""
+        L = np.sqrt(np.einsum("ij,ij->i", d, d))
+        return (self._N(L) / L)[:, None] * d
+
+    def energy_from(self, d: np.ndarray) -> float:
+        L = np.sqrt(np.einsum("ij,ij->i", d, d))
+        s = L - self.rest_length
+        if self.any_tension_only:
+            s = np.where(self.tension_only & (s < 0), 0.0, s)
+        return float(0.5 * np.dot(self.k, s * s))
 
     def _geometry(self, x: np.ndarray):
         d = x[self.nodes[:, 1]] - x[self.nodes[:, 0]]

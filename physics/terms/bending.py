@@ -31,6 +31,7 @@ is ``-a_j dE/dw`` and the Hessian block (j, k) is ``a_j a_k d2E/dw2`` with
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 
 class VectorBending:
@@ -45,6 +46,28 @@ class VectorBending:
         self.offset = None if offset is None else np.asarray(offset, float)
         self.curved = bool(np.any(self.r > 0))
         self.linear = not self.curved
+
+    def operator(self, n: int) -> sp.csr_matrix:
+        """(e, n) coefficient matrix: w = B x (+ offset)."""
+        e, p = self.coeff.shape
+        return sp.csr_matrix((self.coeff.ravel(), (np.repeat(np.arange(e), p), self.nodes.ravel())), shape=(e, n))
+
+    @property
+    def coef_max(self) -> np.ndarray:
+        return np.abs(self.coeff).max(axis=1)[:, None]
+
+    def force_from(self, w: np.ndarray) -> np.ndarray:
+        if self.offset is not None:
+            w = w + self.offset
+        return self._dE_dw(w)[0]
+
+    def energy_from(self, w: np.ndarray) -> float:
+        if self.offset is not None:
+            w = w + self.offset
+        if not self.curved:
+            return float(0.5 * np.dot(self.c, np.einsum("ij,ij->i", w, w)))
+        norm = np.sqrt(np.einsum("ij,ij->i", w, w))
+        return float(0.5 * np.dot(self.c, (norm - self.r) ** 2))
 
     def w(self, x: np.ndarray) -> np.ndarray:
         """(e, 3) the weighted bending vector."""
@@ -127,6 +150,19 @@ class ClampBending:
         self.l = np.asarray(length, float)
         self.EI = np.asarray(EI, float)
         self.k = 2.0 * self.EI / self.l**3  # energy = k/2 |p|^2
+
+    coef_max = 1.0
+
+    def operator(self, n: int) -> sp.csr_matrix:
+        e = self.nodes.shape[0]
+        return sp.csr_matrix((np.tile([-1.0, 1.0], e), (np.repeat(np.arange(e), 2), self.nodes.ravel())), shape=(e, n))
+
+    def force_from(self, d: np.ndarray) -> np.ndarray:
+        return self.k[:, None] * np.einsum("cij,cj->ci", self.P, d)
+
+    def energy_from(self, d: np.ndarray) -> float:
+        p = np.einsum("cij,cj->ci", self.P, d)
+        return float(0.5 * np.dot(self.k, np.einsum("ij,ij->i", p, p)))
 
     def p(self, x: np.ndarray) -> np.ndarray:
         d = x[self.nodes[:, 1]] - x[self.nodes[:, 0]]

@@ -6,6 +6,7 @@ energy = k / 2 |x_b - x_a|^2; the Hessian is constant.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 
 class Links:
@@ -14,6 +15,18 @@ class Links:
     def __init__(self, nodes: np.ndarray, stiffness: np.ndarray):
         self.nodes = np.asarray(nodes, dtype=np.int64).reshape(-1, 2)
         self.k = np.asarray(stiffness, float)
+
+    coef_max = 1.0
+
+    def operator(self, n: int) -> sp.csr_matrix:
+        e = self.nodes.shape[0]
+        return sp.csr_matrix((np.tile([-1.0, 1.0], e), (np.repeat(np.arange(e), 2), self.nodes.ravel())), shape=(e, n))
+
+    def force_from(self, d: np.ndarray) -> np.ndarray:
+        return self.k[:, None] * d
+
+    def energy_from(self, d: np.ndarray) -> float:
+        return float(0.5 * np.dot(self.k, np.einsum("ij,ij->i", d, d)))
 
     def energy(self, x: np.ndarray) -> float:
         d = x[self.nodes[:, 1]] - x[self.nodes[:, 0]]
