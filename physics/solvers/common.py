@@ -6,7 +6,8 @@ Convergence is measured the same way for all solvers::
 
 where f is the net (internal + external) force and the force scale is the
 largest component of any applied force or element force. A solve converges
-when ``residual <= settings.tol``.
+when ``residual <= settings.tol``, or when the out-of-balance force is at the
+round-off floor of the stiffest spring (``force_noise``).
 """
 
 from __future__ import annotations
@@ -130,16 +131,24 @@ class Problem:
         return int(self.free_flat.sum())
 
     noise: float = 0.0  # [N] round-off floor of the net force
+    last_scale: float = 0.0
 
     def residual(self, f: np.ndarray, scale: float) -> float:
-        """max |f| over free dofs / force scale; 0 once |f| is at the round-off floor ``noise``."""
+        """max |f| over free dofs / force scale."""
         ff = f.reshape(-1)[self.free_flat]
         if ff.size == 0:
             return 0.0
-        worst = float(np.abs(ff).max())
-        if worst <= self.noise:
-            return 0.0
-        return worst / max(scale, 1e-300)
+        self.last_scale = scale
+        return float(np.abs(ff).max()) / max(scale, 1e-300)
+
+    def describe(self, res: float, tol: float) -> str:
+        if res <= tol:
+            return f"residual {res:.2e} <= tol {tol:.0e}"
+        return f"residual {res:.2e} (tol {tol:.0e}) at the round-off floor {self.noise:.1e} N of the stiffest spring"
+
+    def done(self, res: float, tol: float) -> bool:
+        """Converged: the residual is below tol, or the force at the round-off floor ``noise``."""
+        return res <= tol or res * self.last_scale <= self.noise
 
     def apply_targets(self, x: np.ndarray) -> np.ndarray:
         return np.where(self.fixed, self.target, x)

@@ -61,7 +61,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
         res_hist.append(res)
         if settings.observer is not None and settings.record_every and it % settings.record_every == 0:
             settings.observer(it, x, res)
-        if res <= settings.tol:
+        if prob.done(res, settings.tol):
             converged = True
             break
         v_old = v
@@ -93,7 +93,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     else:
         it = settings.max_iter
     if converged:
-        reason = f"converged: residual {res:.2e} <= tol {settings.tol:.0e} after {it} steps"
+        reason = f"converged: {prob.describe(res, settings.tol)} after {it} steps"
     elif not diverged:
         reason = (f"did not converge: residual {res:.2e} > tol {settings.tol:.0e} after {settings.max_iter} steps "
                   f"(bending makes the problem stiff; use the newton solver or raise max_iter)")

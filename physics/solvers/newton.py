@@ -178,7 +178,7 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         hist.append(res)
         if settings.observer is not None and settings.record_every and (it0 + it) % settings.record_every == 0:
             settings.observer(it0 + it, x, res)
-        if res <= settings.tol:
+        if prob.done(res, settings.tol):
             if not settings.check_stability:
                 return True, x, it, res, "converged", None
             H = system.hessian(x, prob.dof_index)
@@ -227,7 +227,7 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         x = xn
     f, scale = system.forces(x)
     res = prob.residual(f, scale)
-    return res <= settings.tol, x, settings.max_iter, res, "iteration limit", None
+    return prob.done(res, settings.tol), x, settings.max_iter, res, "iteration limit", None
 
 
 def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: NewtonSettings) -> list[System]:
@@ -335,7 +335,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     f, scale = system.forces(x)
     final_res = prob.residual(f, scale) if converged else res
     if converged:
-        reason = (f"converged: residual {final_res:.2e} <= tol {settings.tol:.0e} after {iterations} iterations "
+        reason = (f"converged: {prob.describe(final_res, settings.tol)} after {iterations} iterations "
                   f"in {increments} increment{'s' if increments != 1 else ''}"
                   + (f" ({cutbacks} cut-backs)" if cutbacks else "")
                   + (f" ({softs} with axial-stiffness continuation)" if softs else ""))

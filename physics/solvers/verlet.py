@@ -53,7 +53,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
         res_hist.append(res)
         if settings.observer is not None and settings.record_every and it % settings.record_every == 0:
             settings.observer(it, x, res)
-        if res <= settings.tol:
+        if prob.done(res, settings.tol):
             converged = True
             break
         step = (1.0 - zeta) * (x - x_prev) + (dt * dt) * f / m
@@ -72,7 +72,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     else:
         it = settings.max_iter
     if converged:
-        reason = f"converged: residual {res:.2e} <= tol {settings.tol:.0e} after {it} steps of {dt:.3g} s"
+        reason = f"converged: {prob.describe(res, settings.tol)} after {it} steps of {dt:.3g} s"
     elif not diverged:
         reason = (f"did not converge: residual {res:.2e} > tol {settings.tol:.0e} after {settings.max_iter} steps "
                   f"of {dt:.3g} s (damping {zeta:g}); use dynamic_relaxation or newton, or raise max_iter")
