@@ -1,0 +1,22 @@
+"""The README's physics example runs as printed and its numbers hold."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_physics_example_runs(capsys):
+    code = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)[0]
+    scope: dict = {}
+    exec(compile(code, "README.md", "exec"), scope)
+    report, res, model = scope["report"], scope["res"], scope["model"]
+    assert report.converged and report.stable
+    # the supports carry the whole weight of the strip
+    assert res.reactions[:, 2].sum() == pytest.approx(model.total_mass * 9.81, rel=1e-9)
+    assert 0 < np.nanmax(res.hinge_utilisation) < 1
