@@ -17,6 +17,7 @@ def test_readme_physics_example_runs(capsys):
     exec(compile(code, "README.md", "exec"), scope)
     report, res, model = scope["report"], scope["res"], scope["model"]
     assert report.converged and report.stable
-    # the supports carry the whole weight of the strip
-    assert res.reactions[:, 2].sum() == pytest.approx(model.total_mass * 9.81, rel=1e-9)
+    # the supports carry the whole weight of the strip, up to the out-of-balance force left on
+    # the free nodes (relative residual <= 1e-8 of a force scale some 10x the weight, on ~40 nodes)
+    assert res.reactions[:, 2].sum() == pytest.approx(model.total_mass * 9.81, rel=1e-6)
     assert 0 < np.nanmax(res.hinge_utilisation) < 1
