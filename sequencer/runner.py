@@ -58,6 +58,10 @@ class StageResult:
     loads: Loads
     model: Model
     failures: list[str] = field(default_factory=list)
+    frames_axial_force: np.ndarray | None = None
+    """(F, m) [N] bar axial force of each recorded frame (tension positive)."""
+    frames_bending_moment: np.ndarray | None = None
+    """(F, h) [N m] hinge bending moment of each recorded frame."""
 
     @property
     def passed(self) -> bool:
@@ -112,6 +116,28 @@ class _Recorder:
             self.positions, self.iteration, self.increment = (v[::2] for v in
                                                               (self.positions, self.iteration, self.increment))
             self.keep_every *= 2
+
+
+def _frame_forces(stage: Stage, ctx0: Context, index: int, increments: int, rec: _Recorder,
+                  model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """(F, m) axial forces and (F, h) bending moments of the recorded frames, each with its increment's model.
+
+    Computed after the stage from the copied positions, so recording only
+    observes the solver. Member forces depend on positions and the model
+    alone; reactions need equilibrium, so only the final state has them.
+    """
+    F = len(rec.positions)
+    N = np.zeros((F, model.bar_count))
+    M = np.zeros((F, model.hinge_count))
+    ctxs: dict[int, Context] = {}
+    for f, (x, j) in enumerate(zip(rec.positions, rec.increment)):
+        if j not in ctxs:
+            ctxs[j] = stage_context(stage, ctx0, j / increments, None, index)
+        c = ctxs[j]
+        res = evaluate(c.model, c.supports, c.loads, x)
+        N[f, :res.bar_axial_force.size] = res.bar_axial_force
+        M[f] = res.hinge_bending_moment
+    return N, M
 
 
 def _loads_equal(a: Loads, b: Loads) -> bool:
@@ -212,6 +238,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         bending_moment=res.hinge_bending_moment, max_displacement=float(disp.max()),
         max_reaction=float(reac.max()) if reac.size else 0.0, max_utilisation=res.max_utilisation,
         supports=ctx.supports, loads=ctx.loads, model=ctx.model)
+    r.frames_axial_force, r.frames_bending_moment = _frame_forces(stage, ctx0, index, N, rec, ctx.model)
     r.failures = check_expectations(stage, ctx, r) if converged else []
     return r, replace(ctx, position=x)
 

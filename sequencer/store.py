@@ -4,10 +4,13 @@ Layout::
 
     /                       attrs: scenario (YAML text as run), scenario_sha256, version, created, complete
     /model/                 node_positions0 (n,3) [m], node_mass (n,) [kg], rod_names (r,), rod_nodes (r,kmax)
-                            padded with -1, bar_nodes (m,2), bar_rest_length (m,), hinge_nodes (h,3)
+                            padded with -1, bar_nodes (m,2), bar_rest_length (m,), bar_area (m,) [m2],
+                            hinge_nodes (h,3), hinge_section_modulus (h,) [m3] (I / c), hinge_strength (h,) [Pa]
+                            (NaN where the material has none)
     /stages/NN_<name>/      attrs: name, index, solver, converged, reason, iterations, residual, wall_s,
                             increments, passed, failures, complete (set last)
         frames/positions    (F,n,3) [m] chunked, gzip;  frames/iteration (F,);  frames/increment (F,)
+        frames/axial_force  (F,m) [N], frames/bending_moment (F,h) [N m]: member forces of each frame
         history/residual    (iterations,);  history/kinetic_energy (explicit solvers);  history/increment_end
         final/positions (n,3) [m], final/reactions (n,3) [N], final/axial_force (m,) [N],
         final/bending_moment (h,) [N m]
@@ -76,6 +79,9 @@ class RunWriter:
             _ds(g, "bar_rod", model.bar_rod)
             _ds(g, "hinge_nodes", model.hinge_nodes)
             _ds(g, "hinge_rod", model.hinge_rod)
+            _ds(g, "bar_area", model.bar_area)
+            _ds(g, "hinge_section_modulus", model.hinge_section_modulus)
+            _ds(g, "hinge_strength", model.hinge_strength)
             self.f.create_group("stages", track_order=True)
         else:
             self.f = h5py.File(self.path, "r+")
@@ -101,6 +107,9 @@ class RunWriter:
         _ds(fr, "positions", r.frames_positions, compress=True)
         _ds(fr, "iteration", r.frames_iteration)
         _ds(fr, "increment", r.frames_increment)
+        if getattr(r, "frames_axial_force", None) is not None:
+            _ds(fr, "axial_force", r.frames_axial_force, compress=True)
+            _ds(fr, "bending_moment", r.frames_bending_moment, compress=True)
         h = g.create_group("history")
         for k, v in r.history.items():
             _ds(h, k, v)
@@ -166,9 +175,43 @@ def read_stage(path: str | Path, key: str) -> dict[str, np.ndarray]:
     return out
 
 
+def read_stage_final(path: str | Path, key: str) -> dict[str, np.ndarray]:
+    """One stage's end state without its frames: ``final/*``, ``loads/*`` and ``model/node_mass``."""
+    out: dict[str, np.ndarray] = {}
+    with h5py.File(path, "r") as f:
+        g = f["stages"][key]
+        for group in ("final", "loads"):
+            for name in g[group]:
+                out[f"{group}/{name}"] = g[group][name][()]
+        out["model/node_mass"] = g["model"]["node_mass"][()]
+    return out
+
+
 def read_model(path: str | Path) -> dict[str, np.ndarray]:
     with h5py.File(path, "r") as f:
         return {k: f["model"][k][()] for k in f["model"]}
+
+
+def dataset_shapes(path: str | Path) -> dict[str, tuple[tuple[int, ...], str]]:
+    """{"/stages/01_buckle/frames/positions": (shape, dtype name), ...} of every dataset, without reading data."""
+    out: dict[str, tuple[tuple[int, ...], str]] = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out["/" + name] = (tuple(int(d) for d in obj.shape), obj.dtype.name)
+        f.visititems(visit)
+    return out
+
+
+def read_datasets(path: str | Path, names: list[str]) -> dict[str, np.ndarray]:
+    """The named datasets ("/stages/01_buckle/final/positions", ...); missing ones are left out."""
+    out: dict[str, np.ndarray] = {}
+    with h5py.File(path, "r") as f:
+        for name in names:
+            obj = f.get(name)
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[()]
+    return out
 
 
 def _py(v):
