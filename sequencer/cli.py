@@ -35,6 +35,35 @@ def _stage_row(name, solver, converged, iterations, residual, wall, disp, reac) 
 
 
 # ------------------------------------------------------------ run-scenario
+def _refine_main(args) -> int:
+    from .refine import refine
+
+    rows = []
+
+    def progress(level) -> None:
+        change = "" if level.change is None else f"{level.change:.2e}"
+        rows.append([str(level.level), str(level.nodes), "yes" if level.ok else "NO", change, f"{level.wall_s:.2f}"])
+        if not args.quiet:
+            print(f"level {level.level}: {level.nodes} nodes, "
+                  + ("converged" if level.ok else "FAILED")
+                  + (f", results changed by {change}" if change else ""), flush=True)
+
+    try:
+        result = refine(args.scenario, args.overrides, tol=args.refine_tol, progress=progress)
+    except ScenarioError as e:
+        print(f"error: invalid scenario\n{e}", file=sys.stderr)
+        return EXIT_INVALID
+    print()
+    print(_table(rows, ["level", "nodes", "converged", "change", "wall_s"]))
+    if result.coarsest is None:
+        print(f"error: {result.message}", file=sys.stderr)
+        return EXIT_FAILED
+    print(result.message)
+    for line in result.coarsest.overrides:
+        print(f"  --set {line}")
+    return EXIT_OK
+
+
 def run_scenario_main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="run-scenario", description="Run a staged form-finding scenario.")
     p.add_argument("scenario", help="a scenario YAML file, or the file name of a bundled scenario")
@@ -44,7 +73,14 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     p.add_argument("--resume", action="store_true", help="continue from the last completed stage in the output")
     p.add_argument("--quiet", action="store_true", help="print only errors and the final line")
     p.add_argument("--check", action="store_true", help="validate only, do not solve (reserved; validates)")
+    p.add_argument("--refine", action="store_true",
+                   help="convergence study: double the segments until the stage results settle; report the "
+                        "coarsest resolution that meets --refine-tol")
+    p.add_argument("--refine-tol", type=float, default=1e-3, metavar="TOL",
+                   help="relative discretisation error wanted by --refine (default 1e-3)")
     args = p.parse_args(argv)
+    if args.refine:
+        return _refine_main(args)
 
     from .runner import run
     from .schema import load_scenario
