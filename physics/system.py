@@ -16,6 +16,7 @@ components.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -25,6 +26,9 @@ import scipy.sparse as sp
 from .model import Model
 from .state import Loads, Supports
 from .terms import Axial, Links, VectorBending, bending_from_clamps, bending_from_hinges
+
+
+_PATTERN_CACHE: "weakref.WeakKeyDictionary[Model, dict]" = weakref.WeakKeyDictionary()
 
 
 @dataclass
@@ -81,7 +85,9 @@ class System:
             counts = np.cumsum([0] + [t.nodes.shape[0] for t in terms])
             self._slices = [slice(int(a), int(b)) for a, b in zip(counts[:-1], counts[1:])]
             self._coef_max = [np.broadcast_to(np.asarray(t.coef_max, float), (t.nodes.shape[0], 1)) for t in terms]
-        self._patterns: dict[bytes, _Pattern] = {}
+        self._patterns: dict[tuple, _Pattern] = _PATTERN_CACHE.setdefault(model, {})
+        if len(self._patterns) > 16:
+            self._patterns.clear()
         self._linear_hessian: dict[int, np.ndarray] = {}
 
     # ------------------------------------------------------------- evaluation
@@ -141,8 +147,12 @@ class System:
         return out
 
     def pattern(self, dof_index: np.ndarray) -> _Pattern:
-        """CSR pattern for the reduced system; ``dof_index`` (3n,) maps dofs to rows, -1 to drop."""
-        key = dof_index.tobytes()
+        """CSR pattern for the reduced system; ``dof_index`` (3n,) maps dofs to rows, -1 to drop.
+
+        Patterns are cached per model (and clamp set), so the increments and
+        stages of a run that keep the model share one symbolic assembly.
+        """
+        key = (self.supports.clamp_nodes.tobytes(), dof_index.tobytes())
         pat = self._patterns.get(key)
         if pat is not None:
             return pat
