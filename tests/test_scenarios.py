@@ -1,0 +1,151 @@
+"""Scenario regression: every scenario in scenarios/ runs and matches its golden numbers.
+
+Each bundled scenario is run through the CLI (``run_scenario_main``), with the
+``--set`` overrides in ``OVERRIDES`` where the full scenario is too slow for the
+default test run. Per stage we compare: converged, iterations (exact), the final
+position of a selected node (the middle node of the first rod), the reaction sums
+along x, y, z, and the extreme axial force and bending moment, against
+``tests/golden/<scenario>.json``.
+
+Tolerances: runs are deterministic, so floats are compared at relative 1e-6,
+with an absolute floor of 1e-6 times the stage's largest reaction force (forces)
+or 1e-9 m (positions) for values that are zero up to round-off.
+
+Update the goldens (explicitly, and review the diff in the commit):
+
+    BENDFORM_UPDATE_GOLDENS=1 python -m pytest tests/test_scenarios.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+
+import h5py
+import numpy as np
+import pytest
+
+import scenarios
+from sequencer.cli import run_scenario_main
+
+SCENARIO_DIR = pathlib.Path(scenarios.__file__).parent
+GOLDEN_DIR = pathlib.Path(__file__).parent / "golden"
+UPDATE = os.environ.get("BENDFORM_UPDATE_GOLDENS") == "1"
+REL = 1e-6
+POS_ABS = 1e-9
+FORCE_ABS_REL = 1e-6
+
+# scenario file -> --set overrides for a fast test run (none needed so far: the
+# pavilion runs at built scale in a few seconds)
+OVERRIDES: dict[str, list[str]] = {}
+
+ALL = sorted(p.name for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def run(name: str, tmp_path) -> pathlib.Path:
+    out = tmp_path / (name + ".h5")
+    args = [name, "-o", str(out), "--quiet"]
+    for s in OVERRIDES.get(name, []):
+        args += ["--set", s]
+    assert run_scenario_main(args) == 0, f"{name} did not pass"
+    return out
+
+
+def key_numbers(h5: pathlib.Path) -> dict:
+    with h5py.File(h5, "r") as f:
+        rod_nodes = f["model/rod_nodes"][0]
+        rod_nodes = rod_nodes[rod_nodes >= 0]
+        probe = int(rod_nodes[len(rod_nodes) // 2])
+        stages = {}
+        for key in sorted(f["stages"]):
+            g = f["stages"][key]
+            R = g["final/reactions"][()]
+            N = g["final/axial_force"][()]
+            M = g["final/bending_moment"][()]
+            stages[key] = {
+                "converged": bool(g.attrs["converged"]),
+                "iterations": int(g.attrs["iterations"]),
+                "probe_node": probe,
+                "probe_position": [float(v) for v in g["final/positions"][probe]],
+                "reaction_sum": [float(v) for v in R.sum(axis=0)],
+                "max_reaction": float(np.abs(R).max()) if R.size else 0.0,
+                "axial_min": float(N.min()) if N.size else 0.0,
+                "axial_max": float(N.max()) if N.size else 0.0,
+                "moment_max_abs": float(np.abs(M).max()) if M.size else 0.0,
+            }
+        return {"stages": stages}
+
+
+def diff(got: dict, exp: dict) -> list[str]:
+    """Readable list of mismatches between two key-number dicts ([] when equal)."""
+    lines = []
+    gs, es = got["stages"], exp["stages"]
+    for k in sorted(set(gs) | set(es)):
+        if k not in gs or k not in es:
+            lines.append(f"{k}: stage {'missing' if k not in gs else 'not in golden'}")
+            continue
+        g, e = gs[k], es[k]
+        force_abs = FORCE_ABS_REL * max(e["max_reaction"], 1e-300)
+        for f in sorted(set(g) | set(e)):
+            gv, ev = g.get(f), e.get(f)
+            if isinstance(ev, (bool, int)) and not isinstance(ev, float) or f == "probe_node":
+                if gv != ev:
+                    lines.append(f"{k}.{f}: got {gv}, golden {ev}")
+                continue
+            atol = POS_ABS if f.startswith("probe") else force_abs
+            gv_, ev_ = np.atleast_1d(np.asarray(gv, float)), np.atleast_1d(np.asarray(ev, float))
+            if gv_.shape != ev_.shape or not np.allclose(gv_, ev_, rtol=REL, atol=atol):
+                lines.append(f"{k}.{f}: got {gv}, golden {ev} (rtol {REL:g}, atol {atol:.3g})")
+    return lines
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_scenario_matches_golden(name, tmp_path):
+    h5 = run(name, tmp_path)
+    got = key_numbers(h5)
+    assert all(s["converged"] for s in got["stages"].values())
+    path = GOLDEN_DIR / (pathlib.Path(name).stem + ".json")
+    if UPDATE:
+        GOLDEN_DIR.mkdir(exist_ok=True)
+        path.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
+    assert path.is_file(), f"no golden {path.name}; run BENDFORM_UPDATE_GOLDENS=1 pytest {__file__}"
+    problems = diff(got, json.loads(path.read_text()))
+    assert not problems, f"{name} differs from its golden values:\n  " + "\n  ".join(problems)
+
+
+def test_diff_is_readable():
+    a = {"stages": {"00_x": {"converged": True, "iterations": 3, "probe_node": 1, "probe_position": [0, 0, 1.0],
+                             "reaction_sum": [0, 0, 10.0], "max_reaction": 10.0, "axial_min": -1.0,
+                             "axial_max": 1.0, "moment_max_abs": 2.0}}}
+    b = json.loads(json.dumps(a))
+    assert diff(a, b) == []
+    b["stages"]["00_x"]["iterations"] = 4
+    b["stages"]["00_x"]["probe_position"][2] = 1.001
+    d = diff(a, b)
+    assert len(d) == 2 and "00_x.iterations: got 3, golden 4" in d[0] and "probe_position" in d[1]
+
+
+def test_pavilion_symmetric_and_weight_balanced(tmp_path):
+    h5 = run("pavilion.yaml", tmp_path)
+    with h5py.File(h5, "r") as f:
+        names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["model/rod_names"][()]]
+        rod_nodes = f["model/rod_nodes"][()]
+        last = f["stages"][sorted(f["stages"])[-1]]
+        x = last["final/positions"][()]
+        R = last["final/reactions"][()]
+        mass = f["model/node_mass"][()]
+    # 0.1 mm. KNOWN FAILURE (open): before the feet are clamped each pinned-pinned arch
+    # can swing about its chord (a zero-stiffness mode); the arches drift sideways by
+    # up to 3.3 mm, so the run is not symmetric to this tolerance yet.
+    for family in ("upper", "lower"):
+        idx = [names.index(f"{family}_{i}") for i in range(40)]
+        ref = x[rod_nodes[idx[0]][rod_nodes[idx[0]] >= 0]]
+        for i, r in enumerate(idx):
+            a = -2 * np.pi * i / 40
+            rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+            xi = x[rod_nodes[r][rod_nodes[r] >= 0]] @ rot.T
+            assert np.allclose(xi, ref, rtol=0, atol=1e-4), f"{family}_{i} breaks the rotational symmetry"
+    weight = 9.81 * mass.sum()
+    assert weight == pytest.approx(40 * 2 * 4.5 * 0.25 * 0.0065 * 680 * 9.81, rel=1e-9)
+    assert R[:, 2].sum() == pytest.approx(weight, rel=1e-7)
