@@ -175,18 +175,6 @@ def read_stage(path: str | Path, key: str) -> dict[str, np.ndarray]:
     return out
 
 
-def read_stage_final(path: str | Path, key: str) -> dict[str, np.ndarray]:
-    """One stage's end state without its frames: ``final/*``, ``loads/*`` and ``model/node_mass``."""
-    out: dict[str, np.ndarray] = {}
-    with h5py.File(path, "r") as f:
-        g = f["stages"][key]
-        for group in ("final", "loads"):
-            for name in g[group]:
-                out[f"{group}/{name}"] = g[group][name][()]
-        out["model/node_mass"] = g["model"]["node_mass"][()]
-    return out
-
-
 def read_model(path: str | Path) -> dict[str, np.ndarray]:
     with h5py.File(path, "r") as f:
         return {k: f["model"][k][()] for k in f["model"]}
