@@ -129,10 +129,41 @@ def _file_points(spec, source: Source, where: tuple, imported: list[Path]) -> np
     return arr * spec.scale
 
 
-def _rod_polyline(rod: RodSpec, source: Source, imported: list[Path]) -> tuple[np.ndarray, int | None, float | None]:
-    """(points, segments, max_segment_length) to hand to ModelBuilder.add_rod."""
+def _rhino_curves(rod: RodSpec, source: Source, imported: list[Path]) -> list[tuple[str, np.ndarray, bool]]:
+    """[(rod name, points, sampled)] of a ``rhino:`` source: one rod per curve (NAME_0, NAME_1, ... if several)."""
+    from . import rhino
+
+    spec = rod.rhino
+    where = ("rhino",)
+    path = (source.directory / spec.path).resolve()
+    if not path.is_file():
+        raise FieldError(where + ("path",), f"no such file {spec.path!r} (looked in {source.directory.name}/)")
+    imported.append(path)
+    try:
+        curves = rhino.read_curves(path, spec.layer, spec.object, spec.scale)
+    except FieldError as e:
+        raise FieldError(where + tuple(e.path), e.message) from None
+    if len(curves) > 1 and (rod.array is not None or rod.polar is not None):
+        raise FieldError(where, f"{len(curves)} curves match: array and polar copy a single curve only")
+    names = [rod.name] if len(curves) == 1 else [f"{rod.name}_{k}" for k in range(len(curves))]
+    return [(n, pts, sampled) for n, (pts, _, sampled) in zip(names, curves)]
+
+
+def _rod_polyline(rod: RodSpec, source: Source, imported: list[Path],
+                  given: np.ndarray | None = None, sampled: bool = False) -> tuple[np.ndarray, int | None, float | None]:
+    """(points, segments, max_segment_length) to hand to ModelBuilder.add_rod.
+
+    ``given``: points already read (a curve of a ``rhino:`` source); a
+    ``sampled`` smooth curve needs a segment count (default 16).
+    """
     seg, maxl = rod.segments, rod.max_segment_length
-    if rod.points is not None:
+    if given is not None:
+        pts = given
+        if sampled and seg is None and maxl is None:
+            seg = DEFAULT_SEGMENTS
+        if len(pts) < 2:
+            raise FieldError(("rhino",), "a rod needs a curve of at least 2 points")
+    elif rod.points is not None:
         pts = np.asarray(rod.points, float)
         if len(pts) < 2:
             raise FieldError(("points",), "a rod needs at least 2 points")
@@ -148,7 +179,8 @@ def _rod_polyline(rod: RodSpec, source: Source, imported: list[Path]) -> tuple[n
     span = max(float(np.ptp(pts, axis=0).max()), 1e-300)
     bad = np.flatnonzero(d <= 1e-12 * span)
     if bad.size and seg is None and maxl is None:
-        where = ("points", int(bad[0]) + 1) if rod.points is not None else (("line",) if rod.line else ("file",))
+        where = ("points", int(bad[0]) + 1) if rod.points is not None else (
+            ("line",) if rod.line else ("file",) if rod.file else ("rhino",))
         raise FieldError(where, f"zero-length segment: point {int(bad[0]) + 1} repeats point {int(bad[0])}")
     if d.sum() <= 1e-12 * max(span, 1.0) or not np.any(d > 0):
         raise FieldError(("line",) if rod.line is not None else ("points",), "the rod has zero length")
@@ -224,11 +256,19 @@ def build_model(spec: Scenario, source: Source) -> tuple[Context, list[Path]]:
         where = ("geometry", "rods", i)
         mat, sec = mat_sec(rod, where)
         try:
-            pts, seg, maxl = _rod_polyline(rod, source, imported)
-            copies = _copies(rod)
+            if rod.rhino is not None:
+                parts = []  # (name, rotation, translation, points, segments, max_segment_length)
+                for cname, cpts, sampled in _rhino_curves(rod, source, imported):
+                    pts, seg, maxl = _rod_polyline(rod, source, imported, cpts, sampled)
+                    copies = _copies(rod) if rod.array is not None or rod.polar is not None else [
+                        (cname, None, np.zeros(3))]
+                    parts += [(n, R, t, pts, seg, maxl) for n, R, t in copies]
+            else:
+                pts, seg, maxl = _rod_polyline(rod, source, imported)
+                parts = [(n, R, t, pts, seg, maxl) for n, R, t in _copies(rod)]
         except FieldError as e:
             raise raise_at(source, where, e) from None
-        for name, R, t in copies:
+        for name, R, t, pts, seg, maxl in parts:
             if name in rod_where:
                 raise source.error(where + ("name",), f"duplicate rod name {name!r} (also at "
                                    f"{'.'.join(map(str, rod_where[name]))})")

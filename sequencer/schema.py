@@ -101,6 +101,25 @@ class FileSpec(Strict):
     scale: Pos = 1.0
 
 
+class RhinoSpec(Strict):
+    """Curves of a Rhino .3dm file (needs the optional rhino3dm package), by layer and/or object name."""
+
+    path: str
+    """Relative to the scenario file."""
+    layer: str | None = None
+    """A layer's full path (``Parent::Child``) or its own name."""
+    object: str | None = None
+    """An object name; with ``layer``, only the objects of that name on that layer."""
+    scale: Pos | None = None
+    """Factor from the file's coordinates to metres; default: from the file's unit system."""
+
+    @model_validator(mode="after")
+    def _which(self):
+        if self.layer is None and self.object is None:
+            raise ValueError("give layer and/or object to pick the curves")
+        return self
+
+
 class LinearArray(Strict):
     count: Annotated[int, Field(ge=1, le=10_000)]
     step: Vec3
@@ -122,6 +141,7 @@ class RodSpec(Strict):
     line: LineSpec | None = None
     arc: ArcSpec | None = None
     file: FileSpec | None = None
+    rhino: RhinoSpec | None = None
     segments: Annotated[int, Field(ge=1, le=100_000)] | None = None
     max_segment_length: Pos | None = None
     rest: Literal["given", "straight"] = "given"
@@ -131,9 +151,9 @@ class RodSpec(Strict):
 
     @model_validator(mode="after")
     def _one_shape(self):
-        given = [k for k in ("points", "line", "arc", "file") if getattr(self, k) is not None]
+        given = [k for k in ("points", "line", "arc", "file", "rhino") if getattr(self, k) is not None]
         if len(given) != 1:
-            raise ValueError(f"give exactly one of points, line, arc or file (got {given or 'none'})")
+            raise ValueError(f"give exactly one of points, line, arc, file or rhino (got {given or 'none'})")
         if self.segments is not None and self.max_segment_length is not None:
             raise ValueError("give segments or max_segment_length, not both")
         if self.array is not None and self.polar is not None:
