@@ -145,9 +145,23 @@ def scenario_history_main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="scenario-history", description="Review a stored scenario run (HDF5).")
     p.add_argument("run", help="an HDF5 file written by run-scenario")
     p.add_argument("--stage", help="show one stage in detail (its name or NN_name)")
-    p.add_argument("--plot", metavar="OUT.png", help="draw each stage's geometry (top, front, side) and convergence")
-    p.add_argument("--export", choices=["csv", "json"], help="export each stage's final geometry next to RUN")
+    p.add_argument("--plot", metavar="OUT.png", nargs="?", const="",
+                   help="draw each stage (top, front, side) with members coloured by bending utilisation, "
+                        "supports and loads marked, and its convergence (default: RUN.png)")
+    p.add_argument("--export", nargs="+", metavar=("FMT", "OUT"),
+                   help="export each stage's final geometry: csv or json (one file per stage next to RUN), "
+                        "or 3dm OUT.3dm (Rhino: one layer per stage, supports as points; needs rhino3dm)")
+    p.add_argument("--xdmf", metavar="OUT.xdmf", nargs="?", const="",
+                   help="write an XDMF sidecar (default: RUN.xdmf next to RUN) so ParaView opens every "
+                        "stage's frames as one time series; references the HDF5 datasets, copies nothing")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="write a self-contained interactive 3D viewer (needs plotly)")
+    p.add_argument("--animate", nargs=2, metavar=("STAGE", "OUT.gif"), help="animate a stage's frames as a GIF")
     args = p.parse_args(argv)
+    if args.export is not None:
+        fmt = args.export[0]
+        if fmt not in EXPORT_FORMATS or len(args.export) > 2 or (fmt == "3dm") != (len(args.export) == 2):
+            p.error("--export takes csv, json, or 3dm OUT.3dm")
 
     from . import store
 
@@ -195,55 +209,59 @@ def scenario_history_main(argv: list[str] | None = None) -> int:
         print(f"  frames stored: {d['frames/positions'].shape[0]}; max displacement "
               f"{s.attrs['max_displacement']:.4g} m; max utilisation {s.attrs['max_utilisation']:.3g}")
 
-    if args.plot:
-        _plot(path, stages, Path(args.plot))
-        print(f"wrote {args.plot}")
+    if args.plot is None and args.export is None and args.xdmf is None and args.html is None \
+            and args.animate is None:
+        return EXIT_OK
+    from .review import load_run
+
+    run = load_run(path)
+    if args.animate:
+        name, gif = args.animate
+        s = run.stage(name)
+        if s is None:
+            from .errors import unknown
+            print(f"error: --animate: {unknown('stage', name, [s.name for s in run.stages])}", file=sys.stderr)
+            return EXIT_INVALID
+    if args.plot is not None:
+        from .pictures import plot_run
+
+        out = Path(args.plot) if args.plot else path.with_suffix(".png")
+        plot_run(run, out)
+        print(f"wrote {out}")
     if args.export:
-        for f in _export(path, stages, args.export):
-            print(f"wrote {f}")
+        fmt = args.export[0]
+        if fmt == "3dm":
+            from . import rhino
+
+            if not rhino.available():
+                print("error: --export 3dm needs the optional rhino3dm package: pip install 'bendform[rhino]'",
+                      file=sys.stderr)
+                return EXIT_INVALID
+            print(f"wrote {rhino.write_run(run, Path(args.export[1]))}")
+        else:
+            for f in _export(path, stages, fmt):
+                print(f"wrote {f}")
+    if args.xdmf is not None:
+        from .xdmf import write_xdmf
+
+        print(f"wrote {write_xdmf(path, Path(args.xdmf) if args.xdmf else None)}")
+    if args.html:
+        from .viewer import ViewerUnavailable, write_html
+
+        try:
+            print(f"wrote {write_html(run, args.html)}")
+        except ViewerUnavailable as e:
+            print(f"error: {e}", file=sys.stderr)
+            return EXIT_INVALID
+    if args.animate:
+        from .pictures import animate_stage
+
+        count = animate_stage(run, s, Path(gif))
+        print(f"wrote {gif} ({count} frames)")
     return EXIT_OK
 
 
-def _plot(path: Path, stages, out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from . import store
-
-    model = store.read_model(path)
-    rods = model["rod_nodes"]
-    views = [("top (x-y)", 0, 1), ("front (x-z)", 0, 2), ("side (y-z)", 1, 2)]
-    n = max(len(stages), 1)
-    fig, axes = plt.subplots(n, 4, figsize=(16, 3.2 * n), squeeze=False)
-    for row, s in enumerate(stages):
-        d = store.read_stage(path, s.key)
-        x = d["final/positions"]
-        bars = d["model/bar_nodes"][d["model/bar_active"].astype(bool)]
-        for col, (title, a, b) in enumerate(views):
-            ax = axes[row, col]
-            for r in rods:
-                idx = r[r >= 0]
-                ax.plot(x[idx, a], x[idx, b], "-", lw=1.2, color="tab:blue")
-            free = bars[np.isin(bars, np.concatenate([r[r >= 0] for r in rods]), invert=True).any(axis=1)] \
-                if len(bars) else bars
-            for e in free:
-                ax.plot(x[e, a], x[e, b], "-", lw=0.8, color="tab:red")
-            fixed = d["supports/fixed"].any(axis=1)
-            ax.plot(x[fixed, a], x[fixed, b], "^", ms=5, color="k")
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.set_title(f"{s.attrs['name']}: {title}", fontsize=9)
-        ax = axes[row, 3]
-        res = d["history/residual"]
-        if res.size:
-            ax.semilogy(np.arange(res.size), np.maximum(res, 1e-300), "-", lw=1)
-        ax.set_title(f"{s.attrs['name']}: residual", fontsize=9)
-        ax.set_xlabel("iteration")
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=80)
-    plt.close(fig)
+EXPORT_FORMATS = ("csv", "json", "3dm")
 
 
 def _export(path: Path, stages, fmt: str) -> list[Path]:

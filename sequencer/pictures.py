@@ -1,0 +1,187 @@
+"""Stress pictures and animations of a stored run (matplotlib, Agg backend).
+
+``plot_run``: one row per stage, three orthographic views with members
+coloured by bending utilisation (stress / strength; |M| where no material has
+a strength), supports and point loads marked, and the convergence history.
+``animate_stage``: a GIF of one stage's frames (matplotlib's PillowWriter).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .review import Run, StageData, colour_field, frames_or_final, pick_frames
+
+VIEWS = [("top (x-y)", 0, 1), ("front (x-z)", 0, 2), ("side (y-z)", 1, 2)]
+CMAP = "plasma"
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _span(x: np.ndarray) -> float:
+    return max(float(np.ptp(x, axis=0).max()), 1e-9)
+
+
+def _draw(ax, run: Run, s: StageData, x: np.ndarray, values: np.ndarray, norm, a: int, b: int,
+          loads: bool = True):
+    from matplotlib.collections import LineCollection
+
+    bars, active = s.bars, s.active
+    rod = run.bar_rod(s) >= 0
+    seg = x[bars][:, :, [a, b]]
+    lc = LineCollection(seg[active & rod], array=values[active & rod], cmap=CMAP, norm=norm, linewidths=2.0)
+    ax.add_collection(lc)
+    other = active & ~rod
+    if other.any():
+        tension_only = s.data["model/bar_tension_only"].astype(bool)
+        ax.add_collection(LineCollection(seg[other & ~tension_only], colors="0.45", linewidths=1.0))
+        ax.add_collection(LineCollection(seg[other & tension_only], colors="0.45", linewidths=0.8,
+                                         linestyles="dashed"))
+    sup = s.supported
+    ax.plot(x[sup, a], x[sup, b], "^", ms=6, mfc="none", mec="k", mew=1.2, label="support")
+    clamp = s.data["supports/clamp_nodes"]
+    if clamp.size:
+        ends = np.unique(clamp[:, 0])
+        ax.plot(x[ends, a], x[ends, b], "s", ms=6, mfc="none", mec="k", mew=1.2, label="clamp")
+    if loads:
+        _loads(ax, s, x, a, b)
+    _limits(ax, x, a, b)
+    ax.set_xlabel("xyz"[a] + " [m]", fontsize=7)
+    ax.set_ylabel("xyz"[b] + " [m]", fontsize=7)
+    ax.tick_params(labelsize=6)
+    return lc
+
+
+def _loads(ax, s: StageData, x: np.ndarray, a: int, b: int) -> None:
+    """Point loads as red arrows; self-weight as small blue arrows of the nodal weights (scaled apart)."""
+    f = s.data["loads/force"]
+    on = np.flatnonzero(np.abs(f).sum(axis=1) > 0)
+    span = _span(x)
+    kw = dict(angles="xy", scale_units="xy", scale=1, width=0.005)
+    if on.size:
+        L = 0.15 * span / max(float(np.linalg.norm(f[on], axis=1).max()), 1e-300)
+        ax.quiver(x[on, a], x[on, b], f[on, a] * L, f[on, b] * L, color="tab:red", label="point load", **kw)
+    g = s.data["loads/gravity"]
+    if np.any(g):
+        w = s.data["model/node_mass"][:, None] * g[None, :]
+        on = np.flatnonzero(np.linalg.norm(w, axis=1) > 0)
+        if on.size and np.any(w[on][:, [a, b]]):
+            L = 0.06 * span / max(float(np.linalg.norm(w[on], axis=1).max()), 1e-300)
+            ax.quiver(x[on, a], x[on, b], w[on, a] * L, w[on, b] * L, color="tab:blue", alpha=0.6,
+                      label="self-weight", **kw)
+
+
+def _limits(ax, x: np.ndarray, a: int, b: int) -> None:
+    """Equal scales, the points in view with a margin (a flat view keeps a sensible height)."""
+    pad = 0.05 * _span(x)
+    lo, hi = x[:, [a, b]].min(axis=0) - pad, x[:, [a, b]].max(axis=0) + pad
+    ax.update_datalim(np.array([lo, hi]))
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+
+
+def _stage_title(s: StageData) -> str:
+    return s.key
+
+
+def plot_run(run: Run, out: Path, stages: list[StageData] | None = None, dpi: int = 80) -> None:
+    """Write a PNG: per stage, three views coloured by bending utilisation, and the residual history."""
+    plt = _mpl()
+    from matplotlib.colors import Normalize
+
+    stages = run.stages if stages is None else stages
+    fields = [colour_field(run, s, s.data["final/bending_moment"]) for s in stages]
+    label = fields[0][1] if fields else ""
+    vmax = max([float(np.nanmax(v)) if v.size else 0.0 for v, _ in fields] + [1e-12])
+    norm = Normalize(0.0, vmax)
+    n = max(len(stages), 1)
+    fig, axes = plt.subplots(n, 4, figsize=(16, 2.8 * n + 0.6), squeeze=False, layout="constrained",
+                             gridspec_kw={"width_ratios": [1, 1, 1, 0.8]})
+    lc = None
+    for row, (s, (values, _)) in enumerate(zip(stages, fields)):
+        x = s.data["final/positions"]
+        for col, (title, a, b) in enumerate(VIEWS):
+            ax = axes[row, col]
+            lc = _draw(ax, run, s, x, values, norm, a, b)
+            ax.set_title(f"{_stage_title(s)}: {title}", fontsize=8)
+        ax = axes[row, 3]
+        res = s.data["history/residual"]
+        if res.size and np.any(res > 0):
+            ax.semilogy(np.arange(res.size), np.maximum(res, 1e-300), "-", lw=1)
+        ax.set_title(f"{s.key}: residual (max util. {s.attrs.get('max_utilisation', float('nan')):.3g})",
+                     fontsize=8)
+        ax.set_xlabel("iteration", fontsize=7)
+        ax.tick_params(labelsize=6)
+    if lc is not None:
+        cb = fig.colorbar(lc, ax=axes[:, 2].tolist(), fraction=0.05, pad=0.02)
+        cb.set_label(label, fontsize=8)
+        cb.ax.tick_params(labelsize=7)
+        handles, names = axes[0, 0].get_legend_handles_labels()
+        for ax in axes[:, 0:3].ravel():
+            h, l_ = ax.get_legend_handles_labels()
+            for hh, ll in zip(h, l_):
+                if ll not in names:
+                    handles.append(hh)
+                    names.append(ll)
+        if handles:
+            fig.legend(handles, names, loc="outside upper left", fontsize=8, ncol=len(names), frameon=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+
+
+def animate_stage(run: Run, s: StageData, out: Path, max_frames: int = 40, fps: int = 8, dpi: int = 70,
+                  view: tuple[int, int] | None = None) -> int:
+    """Write a GIF of a stage's frames (front view unless the stage is flat in x-z); returns the frame count."""
+    plt = _mpl()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.colors import Normalize
+
+    X, _, M = frames_or_final(s)
+    pick = pick_frames(X.shape[0], max_frames)
+    X, M = X[pick], M[pick]
+    values = np.stack([colour_field(run, s, m)[0] for m in M]) if len(pick) else np.zeros((0, 0))
+    label = colour_field(run, s, M[-1])[1]
+    if view is None:  # the plane in which the stage moves most
+        spread = np.ptp(X.reshape(-1, 3), axis=0)
+        a, b = sorted(np.argsort(spread)[-2:])
+        view = (int(a), int(b))
+    a, b = view
+    norm = Normalize(0.0, max(float(values.max()) if values.size else 0.0, 1e-12))
+    fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
+    allx = X.reshape(-1, 3)
+    lc = _draw(ax, run, s, X[-1], values[-1], norm, a, b, loads=False)
+    _limits(ax, allx, a, b)
+    rod = (run.bar_rod(s) >= 0) & s.active
+    sup = s.supported
+    marks = ax.lines[0]
+    title = ax.set_title("", fontsize=9)
+    it = s.data["frames/iteration"]
+    cb = fig.colorbar(lc, ax=ax, fraction=0.04)
+    cb.set_label(label, fontsize=8)
+    fig.canvas.draw()
+    fig.set_layout_engine("none")  # lay out once; the limits are fixed over all frames
+
+    def frame(k):
+        x = X[k]
+        lc.set_segments(x[s.bars[rod]][:, :, [a, b]])
+        lc.set_array(values[k][rod])
+        marks.set_data(x[sup, a], x[sup, b])
+        j = int(pick[k])
+        title.set_text(f"{s.key}: " + (f"iteration {int(it[j])}" if j < it.size else "final"))
+        return lc, marks, title
+
+    anim = FuncAnimation(fig, frame, frames=len(pick), blit=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim.save(str(out), writer=PillowWriter(fps=fps), dpi=dpi)
+    plt.close(fig)
+    return len(pick)
