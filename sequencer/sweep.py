@@ -9,7 +9,7 @@ to the base scenario; all variants are validated with
 Sweep file (YAML)::
 
     name: elastica-sweep             # names the default output folder results/<name>/
-    scenario: elastica.yaml          # relative to this file, or a bundled scenario
+    scenario: elastica.yaml          # relative to this file, else a bundled scenario of that name
     set:                             # optional: overrides for every variant
       stages.1.expect: [{check: converged}]
     combine: grid                    # grid (default): every combination; zip: the axes side by side
@@ -362,6 +362,8 @@ def load_sweep(path: str | Path) -> Sweep:
                                        "name of a bundled scenario")
     scen = data["scenario"]
     rel = path.parent / scen
+    if rel.exists() and rel.resolve() == path.resolve():
+        raise where.err(("scenario",), "names this sweep file itself; give the base scenario")
     scenario = str(rel) if rel.exists() else scen
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):

@@ -1,6 +1,6 @@
-# A design sweep over the elastica arch (scenarios/elastica.yaml): how far the
+# A design sweep over the bundled elastica arch (scenarios/elastica.yaml): how far the
 # right foot is pushed in, against the strip's thickness.  Run with
-#   run-sweep scenarios/sweep_elastica.yaml
+#   run-sweep scenarios/sweeps/elastica_sweep.yaml
 # Each variant is the base scenario with --set overrides; the closed-form
 # position check of the base holds only for its 0.5 m push, so `set:` keeps the
 # equilibrium checks and drops it.  Thick strips pushed far exceed the
