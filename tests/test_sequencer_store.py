@@ -105,6 +105,6 @@ def test_only_store_imports_h5py_and_physics_imports_neither():
     for p in (root / "sequencer").glob("*.py"):
         text = p.read_text()
         assert ("import h5py" in text) == (p.name == "store.py"), p.name
-        assert "print(" not in text or p.name == "cli.py", p.name
+        assert "print(" not in text or p.name in ("cli.py", "sweep_cli.py"), p.name  # the commands print
     for p in (root / "physics").rglob("*.py"):
         assert "import yaml" not in p.read_text() and "import h5py" not in p.read_text(), p.name
