@@ -104,8 +104,13 @@ def plot_run(run: Run, out: Path, stages: list[StageData] | None = None, dpi: in
     vmax = max([float(np.nanmax(v)) if v.size else 0.0 for v, _ in fields] + [1e-12])
     norm = Normalize(0.0, vmax)
     n = max(len(stages), 1)
-    fig, axes = plt.subplots(n, 4, figsize=(16, 2.8 * n + 0.6), squeeze=False, layout="constrained",
-                             gridspec_kw={"width_ratios": [1, 1, 1, 0.8]})
+    # a fixed grid (views, colour bar, residual): much faster than a layout engine
+    height = 2.6 * n + 0.7
+    fig = plt.figure(figsize=(16, height))
+    gs = fig.add_gridspec(n, 6, width_ratios=[1, 1, 1, 0.035, 0.1, 0.8], left=0.04, right=0.985, wspace=0.28,
+                          hspace=0.55, top=1 - 0.55 / height, bottom=0.45 / height)
+    axes = np.array([[fig.add_subplot(gs[r, c]) for c in (0, 1, 2, 5)] for r in range(n)]).reshape(n, 4)
+    cax = fig.add_subplot(gs[:, 3])
     lc = None
     for row, (s, (values, _)) in enumerate(zip(stages, fields)):
         x = s.data["final/positions"]
@@ -122,7 +127,7 @@ def plot_run(run: Run, out: Path, stages: list[StageData] | None = None, dpi: in
         ax.set_xlabel("iteration", fontsize=7)
         ax.tick_params(labelsize=6)
     if lc is not None:
-        cb = fig.colorbar(lc, ax=axes[:, 2].tolist(), fraction=0.05, pad=0.02)
+        cb = fig.colorbar(lc, cax=cax)
         cb.set_label(label, fontsize=8)
         cb.ax.tick_params(labelsize=7)
         handles, names = axes[0, 0].get_legend_handles_labels()
@@ -133,7 +138,7 @@ def plot_run(run: Run, out: Path, stages: list[StageData] | None = None, dpi: in
                     handles.append(hh)
                     names.append(ll)
         if handles:
-            fig.legend(handles, names, loc="outside upper left", fontsize=8, ncol=len(names), frameon=False)
+            fig.legend(handles, names, loc="upper left", fontsize=8, ncol=len(names), frameon=False)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=dpi)
     plt.close(fig)
@@ -157,7 +162,8 @@ def animate_stage(run: Run, s: StageData, out: Path, max_frames: int = 40, fps: 
         view = (int(a), int(b))
     a, b = view
     norm = Normalize(0.0, max(float(values.max()) if values.size else 0.0, 1e-12))
-    fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.14, top=0.9)
     allx = X.reshape(-1, 3)
     lc = _draw(ax, run, s, X[-1], values[-1], norm, a, b, loads=False)
     _limits(ax, allx, a, b)
@@ -168,8 +174,6 @@ def animate_stage(run: Run, s: StageData, out: Path, max_frames: int = 40, fps: 
     it = s.data["frames/iteration"]
     cb = fig.colorbar(lc, ax=ax, fraction=0.04)
     cb.set_label(label, fontsize=8)
-    fig.canvas.draw()
-    fig.set_layout_engine("none")  # lay out once; the limits are fixed over all frames
 
     def frame(k):
         x = X[k]

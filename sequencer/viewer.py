@@ -63,9 +63,9 @@ def build_figure(run: Run):
     label = colour_field(run, stages[0], stages[0].data["final/bending_moment"])[1]
     frames = {s.key: _stage_frames(run, s) for s in stages}
     rod_mask = {s.key: (run.bar_rod(s) >= 0) & s.active for s in stages}
-    bmax = max(max(float(np.max(v[2][rod_mask[k]], initial=0.0)) for v in fr) for k, fr in frames.items())
-    nmax = max(max(float(np.max(np.abs(v[3][stages_by(stages, k).active]), initial=0.0)) for v in fr)
-               for k, fr in frames.items())
+    # colour ranges from the final (equilibrium) states, as in the stage table; transient iterates saturate
+    bmax = max(float(np.max(fr[-1][2][rod_mask[k]], initial=0.0)) for k, fr in frames.items())
+    nmax = max(float(np.max(np.abs(fr[-1][3][s.active]), initial=0.0)) for s, fr in zip(stages, frames.values()))
     bmax, nmax = max(bmax, 1e-12), max(nmax, 1e-12)
 
     def traces(s: StageData, fr):
@@ -85,19 +85,19 @@ def build_figure(run: Run):
         ]
 
     fig = make_subplots(rows=2, cols=1, specs=[[{"type": "scene"}], [{"type": "table"}]],
-                        row_heights=[0.74, 0.26], vertical_spacing=0.02)
-    first = stages[0]
-    t0 = traces(first, frames[first.key][-1])
+                        row_heights=[0.76, 0.24], vertical_spacing=0.02)
+    shown = len(stages) - 1  # open on the last stage
+    t0 = traces(stages[shown], frames[stages[shown].key][-1])
     fig.add_trace(go.Scatter3d(mode="lines", name="bending", hoverinfo="skip", showlegend=False,
                                **{**t0[0], "line": {**t0[0]["line"], "showscale": True}}), row=1, col=1)
     fig.add_trace(go.Scatter3d(mode="lines", name="axial force", hoverinfo="skip", showlegend=False, visible=False,
                                **{**t0[1], "line": {**t0[1]["line"], "showscale": True}}), row=1, col=1)
     fig.add_trace(go.Scatter3d(mode="markers", name="supports", marker=dict(size=4, color="black", symbol="diamond"),
                                **t0[2]), row=1, col=1)
-    head = ["stage", "solver", "converged", "iterations", "residual", "wall [s]", "max disp. [m]",
+    head = ["#", "stage", "solver", "converged", "iterations", "residual", "wall [s]", "max disp. [m]",
             "max reaction [N]", "max util."]
     a = [s.attrs for s in stages]
-    cells = [[s.key for s in stages], [x["solver"] for x in a], ["yes" if x["converged"] else "NO" for x in a],
+    cells = [[int(x["index"]) for x in a], [s.name for s in stages], [x["solver"] for x in a], ["yes" if x["converged"] else "NO" for x in a],
              [int(x["iterations"]) for x in a], [f"{x['residual']:.2e}" for x in a],
              [f"{x['wall_s']:.2f}" for x in a], [f"{x['max_displacement']:.4g}" for x in a],
              [f"{x['max_reaction']:.4g}" for x in a], [f"{x.get('max_utilisation', float('nan')):.3g}" for x in a]]
@@ -112,7 +112,8 @@ def build_figure(run: Run):
             steps.append(dict(method="animate", label=fr[0],
                               args=[[name], dict(mode="immediate", frame=dict(duration=0, redraw=True),
                                                  transition=dict(duration=0))]))
-        sliders.append(dict(active=len(steps) - 1, steps=steps, visible=i == 0, x=0.0, len=0.9, y=0.30,
+        sliders.append(dict(active=len(steps) - 1, steps=steps, visible=i == shown, x=0.0, len=0.9, y=0.285,
+                            yanchor="bottom",
                             currentvalue=dict(prefix=f"{s.key}: ", font=dict(size=12)), pad=dict(t=0, b=0)))
         last = traces(s, frames[s.key][-1])
         upd = {k: [t[k] for t in last] for k in ("x", "y", "z")}
@@ -130,18 +131,14 @@ def build_figure(run: Run):
         title=dict(text=f"{run.path.stem}: {len(stages)} stages", x=0.01, y=0.99),
         sliders=sliders,
         updatemenus=[dict(type="dropdown", buttons=buttons, x=0.0, y=1.0, xanchor="left", yanchor="top",
-                          active=0, showactive=True),
+                          active=shown, showactive=True),
                      dict(type="dropdown", buttons=colour_buttons, x=0.25, y=1.0, xanchor="left", yanchor="top",
                           showactive=True)],
         scene=dict(aspectmode="data", xaxis_title="x [m]", yaxis_title="y [m]", zaxis_title="z [m]",
-                   domain=dict(y=[0.36, 0.95])),
+                   domain=dict(y=[0.40, 0.95])),
         margin=dict(l=10, r=10, t=40, b=10), height=860, template="plotly_white",
     )
     return fig
-
-
-def stages_by(stages: list[StageData], key: str) -> StageData:
-    return next(s for s in stages if s.key == key)
 
 
 def write_html(run: Run, out: str | Path) -> Path:

@@ -53,7 +53,9 @@ class _Refs:
 
     def slab(self, parent, name: str, start, count) -> ET.Element:
         """The block ``start .. start+count`` (stride 1) of a dataset."""
-        e = ET.SubElement(parent, "DataItem", ItemType="HyperSlab", Dimensions=_d(count), Type="HyperSlab")
+        nt, prec = _TYPES[self.shapes[name][1]]
+        e = ET.SubElement(parent, "DataItem", ItemType="HyperSlab", Dimensions=_d(count), Type="HyperSlab",
+                          NumberType=nt, Precision=prec)
         sel = ET.SubElement(e, "DataItem", Dimensions=f"3 {len(count)}", Format="XML", NumberType="Int")
         sel.text = " ".join(map(str, start)) + "\n" + " ".join("1" for _ in count) + "\n" + " ".join(map(str, count))
         self.hdf(e, name)
@@ -98,7 +100,8 @@ def _frame_grid(refs: _Refs, stage: str, f: int | None, n: int, time: float, par
         refs.hdf(top, bars)
         geometry(mem)
         a = ET.SubElement(mem, "Attribute", Name="displacement", Center="Node", AttributeType="Vector")
-        fn = ET.SubElement(a, "DataItem", ItemType="Function", Function="$0 - $1", Dimensions=_d((n, 3)))
+        fn = ET.SubElement(a, "DataItem", ItemType="Function", Function="$0 - $1", Dimensions=_d((n, 3)),
+                           NumberType="Float", Precision="8")
         positions(fn)
         refs.hdf(fn, "/model/node_positions0")
         if f is None:
