@@ -116,7 +116,8 @@ def measure_size(k: int, explicit: bool, explicit_steps: int, converge: bool, re
                      detail=f"{B / 1e6:.2f} MB copied ({B / n:.0f} B/node); forces / copy = {t_f / t_c:.1f}"))
     del src, dst
 
-    prob = prepare(m, supports, loads, x, settings_for("newton"), system)
+    prob = prepare(m, supports, loads, x, settings_for("newton"))
+    system = prob.system
     nrep = max(1, min(repeats, int(2e5 / n)))
     system.hessian(x, prob.dof_index)  # the CSR pattern is computed once per support set; not timed
     t_h, H, c = median_time(lambda: system.hessian(x, prob.dof_index), nrep)

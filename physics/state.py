@@ -38,6 +38,10 @@ class Supports:
     clamp_tangent: (c, 3) unit vector from the end node into the rod.
     clamp_length: (c,) [m] rest length of the end segment.
     clamp_EI: (c,) [N m2] bending rigidity at the clamp.
+    guide_nodes, guide_normal, guide_point, guide_stiffness: (g,) nodes held in
+        the plane through guide_point with unit normal guide_normal by a
+        penalty spring [N/m] (physics.terms.guides); the solvers add them to keep
+        a planar part planar.
 
     A clamp fixes the end node (all axes) and its tangent. The tangent is
     imposed through a ghost node mirrored across the tangent and a half-cell
@@ -53,6 +57,10 @@ class Supports:
     clamp_tangent: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     clamp_length: np.ndarray = field(default_factory=lambda: np.zeros(0))
     clamp_EI: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    guide_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    guide_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    guide_point: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    guide_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def free(cls, model: Model) -> "Supports":
@@ -61,6 +69,22 @@ class Supports:
     @property
     def clamp_count(self) -> int:
         return int(self.clamp_nodes.shape[0])
+
+    @property
+    def guide_count(self) -> int:
+        return int(self.guide_nodes.shape[0])
+
+    def guided(self, nodes, normal, point, stiffness) -> "Supports":
+        """Supports with extra plane guides (see physics.terms.guides)."""
+        nodes = np.atleast_1d(np.asarray(nodes, np.int64))
+        k = nodes.size
+        return replace(
+            self,
+            guide_nodes=np.concatenate([self.guide_nodes, nodes]),
+            guide_normal=np.vstack([self.guide_normal, np.broadcast_to(np.asarray(normal, float), (k, 3))]),
+            guide_point=np.vstack([self.guide_point, np.broadcast_to(np.asarray(point, float), (k, 3))]),
+            guide_stiffness=np.concatenate([self.guide_stiffness, np.broadcast_to(np.asarray(stiffness, float), (k,))]),
+        )
 
     @property
     def fixed_nodes(self) -> np.ndarray:

@@ -25,7 +25,7 @@ import scipy.sparse as sp
 
 from .model import Model
 from .state import Loads, Supports
-from .terms import Axial, Links, VectorBending, bending_from_clamps, bending_from_hinges
+from .terms import Axial, Links, PlaneGuides, VectorBending, bending_from_clamps, bending_from_hinges
 
 
 _PATTERN_CACHE: "weakref.WeakKeyDictionary[Model, dict]" = weakref.WeakKeyDictionary()
@@ -75,6 +75,11 @@ class System:
             self.links = Links(model.link_nodes[links], model.link_stiffness[links])
             self.link_index = links
             terms.append(self.links)
+        self.guides = None
+        if supports.guide_count:
+            self.guides = PlaneGuides(supports.guide_nodes, supports.guide_normal, supports.guide_point,
+                                      supports.guide_stiffness)
+            terms.append(self.guides)
         self.terms = terms
         self.f_ext = loads.external(model)
         self._scatter_nodes = np.concatenate([t.nodes.ravel() for t in terms]) if terms else np.zeros(0, np.int64)
@@ -152,7 +157,7 @@ class System:
         Patterns are cached per model (and clamp set), so the increments and
         stages of a run that keep the model share one symbolic assembly.
         """
-        key = (self.supports.clamp_nodes.tobytes(), dof_index.tobytes())
+        key = (self.supports.clamp_nodes.tobytes(), self.supports.guide_nodes.tobytes(), dof_index.tobytes())
         pat = self._patterns.get(key)
         if pat is not None:
             return pat

@@ -2,55 +2,60 @@
 #
 # Published figures: a ring of about 10 m outer diameter, 80 strips of 6.5 mm
 # birch plywood forming 40 paired segmental arches (span about 3.5 m), about
-# 400 kg in all. Each arch here is a pair of strips, `upper` and `lower`, both
-# of flat length 4.5 m, laid flat on one radial line, both pinned at the inner
-# foot (r = 1.5 m); their outer feet are pushed in to r = 5.0 m (span 3.5 m) and
-# both buckle upward into an elastica arch. The feet are then clamped in their
-# buckled direction and the two strips are joined with pin joints at every
-# other interior node (nodes 2, 4, 6, 8 of 10; nodes 1, 3, 5, 7, 9 stay free,
-# so coupled and free regions alternate); self-weight acts last.
-# The rod pair is copied by a polar array of 40 (9 degrees apart), so the model
-# is rotationally symmetric.
+# 400 kg in all. Each strip alternates bent and tensioned regions; neighbouring
+# strips are coupled so that the tensioned region of one holds the bent region
+# of the other. The engineers' simulation was staged: strips flat, elastic
+# bending, coupling into one self-stabilising system, then loads.
+#
+# Here each arch is a pair of strips laid flat on one radial line and pinned
+# at the inner foot (r = 1.5 m): `upper` (4.5 m) and the shorter `lower`
+# (4.4 m). Their outer feet are pushed radially in to r = 5.0 m (span 3.5 m),
+# so both buckle upwards into elastica arches, the upper one higher. The feet
+# are clamped in their buckled direction, temporary steel ties pull the two
+# strips together at every other interior node (2, 4, 6, 8 of 10), the strips
+# are pinned together there and the ties removed: between the joints the
+# longer strip bulges (bent region) and the shorter one is pulled straighter
+# (tensioned region). Self-weight acts last. The pair is copied by a polar
+# array of 40 (9 degrees apart), so the model is rotationally symmetric; each
+# arch lies in its own radial plane and the solver keeps it there.
 #
 # SIMPLIFICATIONS (honest list):
-# - The two strips of a pair have the SAME length, so they buckle into the same
-#   arch and the joins close no gap (the pair acts as a doubled strip). A version
-#   with a shorter lower strip (4.1-4.4 m), pulled onto the upper one by
-#   temporary cables before joining, did not converge (Newton cut back 12 times
-#   in the pull-together stage), so there is no temporary cable/support stage.
-# - The feet are clamped after buckling (at zero end moment, so the shape does
-#   not change): a pinned-pinned arch in 3D can swing about its chord.
-# - Coupling is within each arch (upper_i with lower_i) only; neighbouring
-#   arches are NOT coupled to each other, so the ring is 40 independent paired
-#   arches standing side by side, not the single self-stabilising ring of the
-#   built pavilion (whose strips were joined across neighbours).
-# - The rods are particle-spring polylines with one (weak-axis, isotropic)
-#   bending stiffness: no strip width geometry, no torsion, no plate action.
-# - The strips are straight, uniform and of one width; the built pavilion had
-#   about 500 unique parts of varying width and length.
-# - `move` translates all of its nodes by one vector, so the radial foot moves
-#   are listed once per arch and strip (80 move actions, generated).
+# - Coupling is within each arch (upper_i with lower_i); neighbouring arches
+#   are not joined, so the ring is 40 coupled arches side by side rather than
+#   the single ring of the built pavilion.
+# - Strips are particle-spring polylines with one (weak-axis, isotropic)
+#   bending stiffness: no strip width geometry, no torsion, no plate action;
+#   an arch pinned at both feet could swing about its chord, hence the clamps
+#   after buckling (at zero end moment, so the shape does not change).
+# - Straight, uniform strips of one width; the built pavilion had about 500
+#   unique parts of varying width and length.
+# - A lower strip of 4.3 m (a larger gap) did not converge in the pull-together
+#   stage (the last tie increment fails even when cut back); 4.4 m does.
 #
 # Material: birch plywood, 6.5 mm (5 plies), bending parallel to the face grain.
-# Source: "Handbook of Finnish Plywood", Finnish Forest Industries Federation /
-# Metsä Wood (2002), section on birch plywood characteristic values (to EN 636 /
-# EN 789 / EN 1072); values as we read them for the 6.5 mm panel:
+# Source: "Handbook of Finnish Plywood", Finnish Forest Industries Federation
+# (2002), characteristic values of birch plywood (EN 636 / EN 789 / EN 1072),
+# as read for the 6.5 mm panel:
 #   E (bending, parallel to face grain)   ~ 10.97 GPa  -> E = 10.97e9
 #   bending strength f_m,k (parallel)     ~ 50.9 MPa   -> strength = 50.9e6
 #   density (birch plywood)               ~ 680 kg/m3  -> density = 680
-# The strength is the characteristic value (no partial factor k_mod / gamma_M),
-# so the utilisation is stress / f_m,k. Check these against the edition in use.
+# The strength is the characteristic value (no k_mod / gamma_M), so the
+# utilisation is stress / f_m,k. Check these against the edition in use.
+# The temporary ties are steel (E = 200 GPa), massless here since they are
+# removed before self-weight acts.
 #
-# Strip width 0.25 m: 40 x (4.5 + 4.5) m x 0.25 m x 0.0065 m x 680 kg/m3
-#   = 397.8 kg (about 400 kg), weight 40 x 9.0 x 0.25 x 0.0065 x 680 x 9.81 N
-#   = 3902.4180 N (see the reaction_sum check in the last stage).
+# Strip width 0.25 m: 40 x (4.5 + 4.4) m x 0.25 m x 0.0065 m x 680 kg/m3
+#   = 393.38 kg (about 400 kg), weight x 9.81 m/s2 = 3859.0578 N
+#   (the reaction_sum check in the last stage).
 name: pavilion
 description: ICD/ITKE Research Pavilion 2010 assembly at built scale (40 paired bent birch plywood arches in a 10 m ring).
 
 materials:
   birch_plywood: {E: 10.97e9, density: 680, strength: 50.9e6}
+  steel: {E: 200.0e9, density: 0}
 sections:
   strip: {type: rectangle, b: 0.25, t: 0.0065}
+  rope: {type: area, A: 2.0e-5}
 
 geometry:
   rods:
@@ -64,7 +69,7 @@ geometry:
     - name: lower
       material: birch_plywood
       section: strip
-      line: {start: [1.5, 0, 0], end: [6, 0, 0]}
+      line: {start: [1.5, 0, 0], end: [5.9, 0, 0]}
       segments: 10
       rest: straight
       polar: {count: 40, axis: [0, 0, 1], centre: [0, 0, 0], angle: 360}
@@ -97,177 +102,28 @@ stages:
       - {check: max_displacement, max: 1.0e-9}
 
   - name: buckle
-    description: Outer feet pushed radially in to r = 5.0 m (span 3.5 m); an upward sine hint picks the upward mode.
+    description: Outer feet pushed radially in to r = 5.0 m (span 3.5 m); an upward sine hint on every strip picks the upward mode.
     actions:
-      - {action: imperfection, nodes: upper_0, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_0, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_1, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_1, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_2, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_2, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_3, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_3, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_4, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_4, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_5, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_5, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_6, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_6, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_7, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_7, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_8, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_8, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_9, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_9, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_10, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_10, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_11, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_11, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_12, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_12, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_13, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_13, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_14, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_14, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_15, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_15, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_16, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_16, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_17, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_17, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_18, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_18, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_19, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_19, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_20, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_20, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_21, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_21, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_22, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_22, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_23, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_23, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_24, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_24, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_25, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_25, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_26, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_26, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_27, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_27, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_28, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_28, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_29, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_29, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_30, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_30, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_31, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_31, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_32, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_32, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_33, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_33, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_34, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_34, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_35, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_35, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_36, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_36, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_37, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_37, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_38, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_38, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: upper_39, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: imperfection, nodes: lower_39, direction: [0, 0, 1], amplitude: 0.1}
-      - {action: move, nodes: upper_0.end, by: [-1, -0, 0], increments: 2}
-      - {action: move, nodes: lower_0.end, by: [-1, -0, 0], increments: 2}
-      - {action: move, nodes: upper_1.end, by: [-0.987688340595, -0.15643446504, 0], increments: 2}
-      - {action: move, nodes: lower_1.end, by: [-0.987688340595, -0.15643446504, 0], increments: 2}
-      - {action: move, nodes: upper_2.end, by: [-0.951056516295, -0.309016994375, 0], increments: 2}
-      - {action: move, nodes: lower_2.end, by: [-0.951056516295, -0.309016994375, 0], increments: 2}
-      - {action: move, nodes: upper_3.end, by: [-0.891006524188, -0.45399049974, 0], increments: 2}
-      - {action: move, nodes: lower_3.end, by: [-0.891006524188, -0.45399049974, 0], increments: 2}
-      - {action: move, nodes: upper_4.end, by: [-0.809016994375, -0.587785252292, 0], increments: 2}
-      - {action: move, nodes: lower_4.end, by: [-0.809016994375, -0.587785252292, 0], increments: 2}
-      - {action: move, nodes: upper_5.end, by: [-0.707106781187, -0.707106781187, 0], increments: 2}
-      - {action: move, nodes: lower_5.end, by: [-0.707106781187, -0.707106781187, 0], increments: 2}
-      - {action: move, nodes: upper_6.end, by: [-0.587785252292, -0.809016994375, 0], increments: 2}
-      - {action: move, nodes: lower_6.end, by: [-0.587785252292, -0.809016994375, 0], increments: 2}
-      - {action: move, nodes: upper_7.end, by: [-0.45399049974, -0.891006524188, 0], increments: 2}
-      - {action: move, nodes: lower_7.end, by: [-0.45399049974, -0.891006524188, 0], increments: 2}
-      - {action: move, nodes: upper_8.end, by: [-0.309016994375, -0.951056516295, 0], increments: 2}
-      - {action: move, nodes: lower_8.end, by: [-0.309016994375, -0.951056516295, 0], increments: 2}
-      - {action: move, nodes: upper_9.end, by: [-0.15643446504, -0.987688340595, 0], increments: 2}
-      - {action: move, nodes: lower_9.end, by: [-0.15643446504, -0.987688340595, 0], increments: 2}
-      - {action: move, nodes: upper_10.end, by: [-6.12323399574e-17, -1, 0], increments: 2}
-      - {action: move, nodes: lower_10.end, by: [-6.12323399574e-17, -1, 0], increments: 2}
-      - {action: move, nodes: upper_11.end, by: [0.15643446504, -0.987688340595, 0], increments: 2}
-      - {action: move, nodes: lower_11.end, by: [0.15643446504, -0.987688340595, 0], increments: 2}
-      - {action: move, nodes: upper_12.end, by: [0.309016994375, -0.951056516295, 0], increments: 2}
-      - {action: move, nodes: lower_12.end, by: [0.309016994375, -0.951056516295, 0], increments: 2}
-      - {action: move, nodes: upper_13.end, by: [0.45399049974, -0.891006524188, 0], increments: 2}
-      - {action: move, nodes: lower_13.end, by: [0.45399049974, -0.891006524188, 0], increments: 2}
-      - {action: move, nodes: upper_14.end, by: [0.587785252292, -0.809016994375, 0], increments: 2}
-      - {action: move, nodes: lower_14.end, by: [0.587785252292, -0.809016994375, 0], increments: 2}
-      - {action: move, nodes: upper_15.end, by: [0.707106781187, -0.707106781187, 0], increments: 2}
-      - {action: move, nodes: lower_15.end, by: [0.707106781187, -0.707106781187, 0], increments: 2}
-      - {action: move, nodes: upper_16.end, by: [0.809016994375, -0.587785252292, 0], increments: 2}
-      - {action: move, nodes: lower_16.end, by: [0.809016994375, -0.587785252292, 0], increments: 2}
-      - {action: move, nodes: upper_17.end, by: [0.891006524188, -0.45399049974, 0], increments: 2}
-      - {action: move, nodes: lower_17.end, by: [0.891006524188, -0.45399049974, 0], increments: 2}
-      - {action: move, nodes: upper_18.end, by: [0.951056516295, -0.309016994375, 0], increments: 2}
-      - {action: move, nodes: lower_18.end, by: [0.951056516295, -0.309016994375, 0], increments: 2}
-      - {action: move, nodes: upper_19.end, by: [0.987688340595, -0.15643446504, 0], increments: 2}
-      - {action: move, nodes: lower_19.end, by: [0.987688340595, -0.15643446504, 0], increments: 2}
-      - {action: move, nodes: upper_20.end, by: [1, -1.22464679915e-16, 0], increments: 2}
-      - {action: move, nodes: lower_20.end, by: [1, -1.22464679915e-16, 0], increments: 2}
-      - {action: move, nodes: upper_21.end, by: [0.987688340595, 0.15643446504, 0], increments: 2}
-      - {action: move, nodes: lower_21.end, by: [0.987688340595, 0.15643446504, 0], increments: 2}
-      - {action: move, nodes: upper_22.end, by: [0.951056516295, 0.309016994375, 0], increments: 2}
-      - {action: move, nodes: lower_22.end, by: [0.951056516295, 0.309016994375, 0], increments: 2}
-      - {action: move, nodes: upper_23.end, by: [0.891006524188, 0.45399049974, 0], increments: 2}
-      - {action: move, nodes: lower_23.end, by: [0.891006524188, 0.45399049974, 0], increments: 2}
-      - {action: move, nodes: upper_24.end, by: [0.809016994375, 0.587785252292, 0], increments: 2}
-      - {action: move, nodes: lower_24.end, by: [0.809016994375, 0.587785252292, 0], increments: 2}
-      - {action: move, nodes: upper_25.end, by: [0.707106781187, 0.707106781187, 0], increments: 2}
-      - {action: move, nodes: lower_25.end, by: [0.707106781187, 0.707106781187, 0], increments: 2}
-      - {action: move, nodes: upper_26.end, by: [0.587785252292, 0.809016994375, 0], increments: 2}
-      - {action: move, nodes: lower_26.end, by: [0.587785252292, 0.809016994375, 0], increments: 2}
-      - {action: move, nodes: upper_27.end, by: [0.45399049974, 0.891006524188, 0], increments: 2}
-      - {action: move, nodes: lower_27.end, by: [0.45399049974, 0.891006524188, 0], increments: 2}
-      - {action: move, nodes: upper_28.end, by: [0.309016994375, 0.951056516295, 0], increments: 2}
-      - {action: move, nodes: lower_28.end, by: [0.309016994375, 0.951056516295, 0], increments: 2}
-      - {action: move, nodes: upper_29.end, by: [0.15643446504, 0.987688340595, 0], increments: 2}
-      - {action: move, nodes: lower_29.end, by: [0.15643446504, 0.987688340595, 0], increments: 2}
-      - {action: move, nodes: upper_30.end, by: [1.83697019872e-16, 1, 0], increments: 2}
-      - {action: move, nodes: lower_30.end, by: [1.83697019872e-16, 1, 0], increments: 2}
-      - {action: move, nodes: upper_31.end, by: [-0.15643446504, 0.987688340595, 0], increments: 2}
-      - {action: move, nodes: lower_31.end, by: [-0.15643446504, 0.987688340595, 0], increments: 2}
-      - {action: move, nodes: upper_32.end, by: [-0.309016994375, 0.951056516295, 0], increments: 2}
-      - {action: move, nodes: lower_32.end, by: [-0.309016994375, 0.951056516295, 0], increments: 2}
-      - {action: move, nodes: upper_33.end, by: [-0.45399049974, 0.891006524188, 0], increments: 2}
-      - {action: move, nodes: lower_33.end, by: [-0.45399049974, 0.891006524188, 0], increments: 2}
-      - {action: move, nodes: upper_34.end, by: [-0.587785252292, 0.809016994375, 0], increments: 2}
-      - {action: move, nodes: lower_34.end, by: [-0.587785252292, 0.809016994375, 0], increments: 2}
-      - {action: move, nodes: upper_35.end, by: [-0.707106781187, 0.707106781187, 0], increments: 2}
-      - {action: move, nodes: lower_35.end, by: [-0.707106781187, 0.707106781187, 0], increments: 2}
-      - {action: move, nodes: upper_36.end, by: [-0.809016994375, 0.587785252292, 0], increments: 2}
-      - {action: move, nodes: lower_36.end, by: [-0.809016994375, 0.587785252292, 0], increments: 2}
-      - {action: move, nodes: upper_37.end, by: [-0.891006524188, 0.45399049974, 0], increments: 2}
-      - {action: move, nodes: lower_37.end, by: [-0.891006524188, 0.45399049974, 0], increments: 2}
-      - {action: move, nodes: upper_38.end, by: [-0.951056516295, 0.309016994375, 0], increments: 2}
-      - {action: move, nodes: lower_38.end, by: [-0.951056516295, 0.309016994375, 0], increments: 2}
-      - {action: move, nodes: upper_39.end, by: [-0.987688340595, 0.15643446504, 0], increments: 2}
-      - {action: move, nodes: lower_39.end, by: [-0.987688340595, 0.15643446504, 0], increments: 2}
+      - {action: imperfection, nodes: all, each_rod: true, direction: [0, 0, 1], amplitude: 0.1}
+      - {action: move, nodes: outer_feet, scale: {factor: 0.8333333333333334, centre: [0, 0, 0], axes: xy}, increments: 2}
+      - {action: move, nodes: outer_feet_lower, scale: {factor: 0.847457627118644, centre: [0, 0, 0], axes: xy}, increments: 2}
     expect:
       - {check: converged}
       - {check: max_utilisation, max: 1.0}
 
-  - name: couple
-    description: Pin joints at the pulled-together nodes (alternating coupled / free regions along each arch).
+  - name: pull-together
+    description: Temporary cables pull the upper strip down onto the lower one at every other node.
     actions:
       - {action: clamp, nodes: feet, name: foot-clamps}
+      - {action: cable, name: ties, a: couple_upper, b: couple_lower, material: steel, section: rope, length: 0.02, increments: 6}
+    expect:
+      - {check: converged}
+
+  - name: couple
+    description: Pin joints where the strips touch; the temporary cables are removed.
+    actions:
       - {action: join, name: coupling, a: couple_upper, b: couple_lower, type: pinned}
+      - {action: remove, name: ties}
     expect:
       - {check: converged}
 
@@ -277,5 +133,5 @@ stages:
       - {action: self_weight, g: [0, 0, -9.81]}
     expect:
       - {check: converged}
-      - {check: reaction_sum, axis: z, value: 3902.418000, tol: 1.0e-3}
+      - {check: reaction_sum, axis: z, value: 3859.0578, tol: 1.0e-3}
       - {check: max_utilisation, max: 1.0}

@@ -218,8 +218,16 @@ class Rotation(Strict):
         return self
 
 
+class Scaling(Strict):
+    factor: Pos
+    """Distances from ``centre`` are multiplied by ``factor`` (along ``axes`` only)."""
+    centre: Vec3 = (0.0, 0.0, 0.0)
+    axes: Axes | None = None
+    """Default: all axes. "xy" pushes nodes radially in or out in plan (a ring of feet)."""
+
+
 class Move(Action):
-    """Move pinned nodes: a translation, a target position, or a rotation, in increments.
+    """Move pinned nodes: a translation, a target position, a rotation or a scaling, in increments.
 
     Each increment is solved to equilibrium and recorded. Only fixed axes move,
     so every moved node must be pinned (at least along the direction it moves).
@@ -229,8 +237,12 @@ class Move(Action):
       nodes: strip.end
       by: [-0.5, 0, 0]         # or  to: [1.5, 0, 0]  (moves the nodes' centroid there)
                                # or  rotate: {axis: [0, 1, 0], angle: 30, centre: [2, 0, 0]}
+                               # or  scale: {factor: 0.8, centre: [0, 0, 0], axes: xy}
       increments: 10
     ```
+
+    ``scale`` moves every node by its own vector, towards (factor < 1) or
+    away from the centre: the feet of a ring pushed radially inwards.
     """
 
     action: Literal["move"] = "move"
@@ -239,13 +251,14 @@ class Move(Action):
     by: Vec3 | None = None
     to: Vec3 | None = None
     rotate: Rotation | None = None
+    scale: Scaling | None = None
     increments: Annotated[int, Field(ge=1, le=10_000)] = 1
 
     @model_validator(mode="after")
     def _one(self):
-        given = [k for k in ("by", "to", "rotate") if getattr(self, k) is not None]
+        given = [k for k in ("by", "to", "rotate", "scale") if getattr(self, k) is not None]
         if len(given) != 1:
-            raise ValueError(f"give exactly one of 'by', 'to' or 'rotate' (got {given or 'none'})")
+            raise ValueError(f"give exactly one of 'by', 'to', 'rotate' or 'scale' (got {given or 'none'})")
         return self
 
     def apply(self, ctx: Context, s: float) -> Context:
@@ -262,13 +275,19 @@ class Move(Action):
             c = np.asarray(self.rotate.centre, float) if self.rotate.centre is not None else target.mean(axis=0)
             R = rotation_matrix(self.rotate.axis, s * self.rotate.angle)
             return replace(ctx, supports=ctx.supports.moved(n, rotation=R, centre=c))
-        t = np.asarray(self.by, float) if self.by is not None else np.asarray(self.to, float) - target.mean(axis=0)
-        if self.to is not None and n.size == 1:
-            t = np.where(fixed[0], t, 0.0)  # a roller moved "to" a point moves only along its fixed axes
-        need = np.abs(t) > 0
-        bad = np.flatnonzero((need[None, :] & ~fixed).any(axis=1))
+        if self.scale is not None:
+            axes = self.scale.axes or "xyz"
+            mask = np.array([c in axes for c in "xyz"])
+            t = (self.scale.factor - 1.0) * (target - np.asarray(self.scale.centre, float)) * mask
+            need = np.abs(t) > 0
+        else:
+            t = np.asarray(self.by, float) if self.by is not None else np.asarray(self.to, float) - target.mean(axis=0)
+            if self.to is not None and n.size == 1:
+                t = np.where(fixed[0], t, 0.0)  # a roller moved "to" a point moves only along its fixed axes
+            need = np.broadcast_to(np.abs(t) > 0, fixed.shape)
+        bad = np.flatnonzero((need & ~fixed).any(axis=1))
         if bad.size:
-            axes = "".join("xyz"[k] for k in range(3) if need[k] and not fixed[bad[0], k])
+            axes = "".join("xyz"[k] for k in range(3) if need[bad[0], k] and not fixed[bad[0], k])
             raise FieldError("nodes", f"node {int(n[bad[0]])} is not pinned along {axes}: pin that axis before "
                                       f"moving the node along it")
         return replace(ctx, supports=ctx.supports.moved(n, translation=s * t))
@@ -563,6 +582,7 @@ class Imperfection(Action):
       direction: [0, 0, 1]
       amplitude: 0.01           # [m]
       shape: sine               # sine (first Euler mode, zero at the ends) | uniform
+      each_rod: false           # true: the hint for every rod met by the selection (e.g. nodes: all)
     ```
     """
 
@@ -571,6 +591,8 @@ class Imperfection(Action):
     direction: Vec3
     amplitude: Finite
     shape: Literal["sine", "uniform"] = "sine"
+    each_rod: bool = False
+    """Apply the hint to every rod met by the selection separately (its nodes in rod order)."""
 
     @model_validator(mode="after")
     def _dir(self):
@@ -580,7 +602,15 @@ class Imperfection(Action):
 
     def apply(self, ctx: Context, s: float) -> Context:
         n = ctx.resolver.nodes(self.nodes, "nodes")
-        x = imperfection(ctx.model, ctx.position, n, self.direction, self.amplitude, self.shape)
+        if not self.each_rod:
+            return replace(ctx, position=imperfection(ctx.model, ctx.position, n, self.direction, self.amplitude,
+                                                      self.shape))
+        x = ctx.position
+        chosen = np.zeros(ctx.model.node_count, bool)
+        chosen[n] = True
+        for rod in ctx.model.rod_node_list:  # a loop over rods, at build time
+            if chosen[rod].any():
+                x = imperfection(ctx.model, x, rod, self.direction, self.amplitude, self.shape)
         return replace(ctx, position=x)
 
 

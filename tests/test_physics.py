@@ -155,3 +155,21 @@ def test_straight_column_without_imperfection_does_not_stay_on_the_unstable_bran
     # either it left the saddle and buckled, or it says plainly that it is unstable
     buckled = np.abs(out.position[:, 1]).max() > 0.05
     assert buckled == bool(report.stable), report.reason
+
+
+def test_a_planar_part_in_an_oblique_plane_stays_in_it():
+    """The elastica built in a vertical plane at 30 degrees to x: same answer as in the xy plane, no drift."""
+    from physics.solvers.common import planar_parts
+
+    c, s_ = np.cos(np.radians(30)), np.sin(np.radians(30))
+    model, nodes = rod(60, 1e7, direction=(c, s_, 0.0))
+    supports = Supports.free(model).pin(nodes[0]).pin(nodes[-1], position=[0.7 * c, 0.7 * s_, 0.0])
+    x0 = imperfection(model, model.node_position0, nodes, [0.0, 0.0, 1.0], 1e-3)
+    parts = planar_parts(model, supports, Loads.none(model), x0)
+    assert len(parts) == 1 and abs(parts[0][1] @ [-s_, c, 0.0]) == pytest.approx(1.0)
+    out, report = solve(model, supports, Loads.none(model), State(x0))
+    assert report.converged and report.stable, report.reason
+    off_plane = out.position @ np.array([-s_, c, 0.0])
+    assert np.abs(off_plane).max() < 1e-12
+    ref, _ = solve(*pinned_elastica(60)[:4])
+    assert out.position[:, 2].max() == pytest.approx(ref.position[:, 1].max(), rel=1e-9)

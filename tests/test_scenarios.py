@@ -135,9 +135,8 @@ def test_pavilion_symmetric_and_weight_balanced(tmp_path):
         x = last["final/positions"][()]
         R = last["final/reactions"][()]
         mass = f["model/node_mass"][()]
-    # 0.1 mm. KNOWN FAILURE (open): before the feet are clamped each pinned-pinned arch
-    # can swing about its chord (a zero-stiffness mode); the arches drift sideways by
-    # up to 3.3 mm, so the run is not symmetric to this tolerance yet.
+    # every arch is the first one rotated about the ring axis, to 1e-8 m (round-off of a
+    # 10 m ring solved to a residual of 1e-8; each arch is kept in its radial plane)
     for family in ("upper", "lower"):
         idx = [names.index(f"{family}_{i}") for i in range(40)]
         ref = x[rod_nodes[idx[0]][rod_nodes[idx[0]] >= 0]]
@@ -145,7 +144,7 @@ def test_pavilion_symmetric_and_weight_balanced(tmp_path):
             a = -2 * np.pi * i / 40
             rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
             xi = x[rod_nodes[r][rod_nodes[r] >= 0]] @ rot.T
-            assert np.allclose(xi, ref, rtol=0, atol=1e-4), f"{family}_{i} breaks the rotational symmetry"
+            assert np.allclose(xi, ref, rtol=0, atol=1e-8), f"{family}_{i} breaks the rotational symmetry"
     weight = 9.81 * mass.sum()
-    assert weight == pytest.approx(40 * 2 * 4.5 * 0.25 * 0.0065 * 680 * 9.81, rel=1e-9)
+    assert weight == pytest.approx(40 * (4.5 + 4.4) * 0.25 * 0.0065 * 680 * 9.81, rel=1e-9)
     assert R[:, 2].sum() == pytest.approx(weight, rel=1e-7)

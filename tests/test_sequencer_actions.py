@@ -242,3 +242,46 @@ def test_imperfection_shape(tmp_path):
     y = act.apply(ctx, 1.0).position[:, 1]
     assert np.allclose(y, 0.02 * np.sin(np.pi * np.linspace(0, 1, 17)), atol=1e-15)
     assert not ctx.position[:, 1].any()  # the context it was given is unchanged
+
+
+def test_move_scale_pushes_each_node_towards_the_centre(tmp_path):
+    """Two strips on different radial lines: one scaling moves each outer foot along its own radius."""
+    head = HEAD.replace(
+        "segments: 16, rest: straight}",
+        "segments: 16, rest: straight, polar: {count: 3, axis: [0, 0, 1], centre: [-1, 0, 0], angle: 360}}")
+    assert head != HEAD
+    r = go(tmp_path, """
+    stages:
+      - name: pin
+        actions:
+          - {action: pin, nodes: [strip_0.start, strip_1.start, strip_2.start]}
+          - {action: pin, nodes: [strip_0.end, strip_1.end, strip_2.end], name: outer}
+      - name: push
+        actions:
+          - {action: imperfection, nodes: all, each_rod: true, direction: [0, 0, 1], amplitude: 0.01}
+          - {action: move, nodes: [strip_0.end, strip_1.end, strip_2.end], scale: {factor: 0.8, centre: [-1, 0, 0], axes: xy}, increments: 2}
+    """, head)
+    x0 = r.stages[0].final_positions
+    x = r.stages[1].final_positions
+    ends = [16, 33, 50]  # the last node of each 16-segment strip
+    c = np.array([-1.0, 0.0, 0.0])
+    for e in ends:
+        assert np.allclose(x[e] - c, 0.8 * (x0[e] - c), atol=1e-12)
+    # each strip got its own upward hint and buckled upwards, all alike (the scene is symmetric)
+    rises = [x[e - 8, 2] for e in ends]
+    assert min(rises) > 0.3 and max(rises) - min(rises) < 1e-9
+
+
+def test_move_scale_needs_pinned_axes(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text(HEAD + textwrap.dedent("""
+    stages:
+      - name: s
+        actions:
+          - {action: pin, nodes: strip.start}
+          - {action: pin, nodes: strip.end, axes: x}
+          - {action: move, nodes: strip.end, scale: {factor: 0.5, centre: [0, 1, 0]}}
+    """))
+    with pytest.raises(Exception) as e:
+        load_scenario(p)
+    assert "not pinned along y" in str(e.value) and "s.yaml" in str(e.value)

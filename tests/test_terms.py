@@ -128,3 +128,12 @@ def test_system_forces_and_energy_equal_the_sum_of_the_terms():
     assert scale == pytest.approx(max(np.abs(system.element_forces(x)).max(), np.abs(system.f_ext).max()))
     energy = sum(t.energy(x) for t in system.terms) - float(np.vdot(system.f_ext, x))
     assert system.energy(x) == pytest.approx(energy, rel=1e-12)
+
+
+def test_plane_guides_gradient_and_hessian():
+    from physics.terms import PlaneGuides
+
+    x = rng.normal(size=(4, 3))
+    nrm = rng.normal(size=(3, 3))
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    _fd_check(PlaneGuides(np.array([0, 2, 3]), nrm, rng.normal(size=(3, 3)), np.array([3.0, 1.0, 2.0])), x)

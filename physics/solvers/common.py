@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from ..model import Model
@@ -139,7 +141,9 @@ class Problem:
         if ff.size == 0:
             return 0.0
         self.last_scale = scale
-        return float(np.abs(ff).max()) / max(scale, 1e-300)
+        if scale <= self.noise:  # nothing loaded or stressed beyond round-off
+            return 0.0
+        return float(np.abs(ff).max()) / scale
 
     def describe(self, res: float, tol: float) -> str:
         if res <= tol:
@@ -171,16 +175,79 @@ def planar_axis(model: Model, supports: Supports, loads: Loads, x: np.ndarray) -
     return None
 
 
-def prepare(model: Model, supports: Supports, loads: Loads, x: np.ndarray, settings: Settings,
-            system: System | None = None) -> Problem:
-    system = system or System(model, supports, loads)
+def planar_parts(model: Model, supports: Supports, loads: Loads, x: np.ndarray) -> list[tuple]:
+    """Connected parts of the structure that lie, with their supports and loads, in one plane.
+
+    Returns (nodes, unit normal, point) for each such part of three or more
+    nodes. A part is planar when its nodes and the targets of its fixed nodes
+    lie in a plane (relative tolerance 1e-9), and its point loads, gravity and
+    clamp tangents have no component normal to that plane.
+    """
+    edges = [model.bar_nodes[model.bar_active], model.hinge_nodes[:, :2], model.hinge_nodes[:, 1:],
+             model.link_nodes[model.link_active]]
+    e = np.concatenate([a.reshape(-1, 2) for a in edges])
+    n = model.node_count
+    if e.size == 0:
+        return []
+    graph = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    count, label = connected_components(graph, directed=False)
+    f = loads.force
+    g = loads.gravity
+    clamp_part = label[supports.clamp_nodes[:, 0]] if supports.clamp_count else np.zeros(0, np.int64)
+    order = np.argsort(label, kind="stable")
+    bounds = np.searchsorted(label[order], np.arange(count + 1))
+    out = []
+    for c in range(count):  # a loop over parts, not over nodes
+        nodes = order[bounds[c]:bounds[c + 1]]
+        if nodes.size < 3:
+            continue
+        fixed = supports.fixed[nodes].any(axis=1)
+        pts = np.vstack([x[nodes], supports.target[nodes[fixed]]])
+        centre = pts.mean(axis=0)
+        _, sv, vt = np.linalg.svd(pts - centre, full_matrices=False)
+        if sv.size < 3 or sv[1] <= 1e-9 * sv[0] or sv[2] > 1e-9 * sv[0]:
+            continue  # collinear (no unique plane) or not planar
+        normal = vt[2]
+        fn = f[nodes] @ normal
+        if np.any(np.abs(fn) > 1e-12 * max(np.abs(f[nodes]).max(), 1e-300)):
+            continue
+        if abs(float(g @ normal)) > 1e-12 * max(float(np.abs(g).max()), 1e-300) and model.node_mass[nodes].any():
+            continue
+        tangents = supports.clamp_tangent[clamp_part == c] if clamp_part.size else np.zeros((0, 3))
+        if tangents.size and np.any(np.abs(tangents @ normal) > 1e-9):
+            continue
+        out.append((nodes, normal, centre))
+    return out
+
+
+def prepare(model: Model, supports: Supports, loads: Loads, x: np.ndarray, settings: Settings) -> Problem:
+    """The System and the free degrees of freedom of a solve.
+
+    With ``settings.keep_planar``, a scene lying in a coordinate plane has its
+    out-of-plane axis fixed; otherwise each planar part (``planar_parts``) is
+    kept in its plane: by fixing that axis when the plane is a coordinate
+    plane, else by plane guides (physics.terms.guides) with a stiffness of
+    1e-3 of the part's stiffest axial spring.
+    """
     fixed = supports.fixed.copy()
-    axis = planar_axis(model, supports, loads, x) if settings.keep_planar else None
     target = supports.target.copy()
+    axis = planar_axis(model, supports, loads, x) if settings.keep_planar else None
     if axis is not None:
         unfixed = ~fixed[:, axis]
         fixed[:, axis] = True
         target[unfixed, axis] = x[unfixed, axis]
+    elif settings.keep_planar:
+        k_axial = model.node_axial_stiffness()
+        for nodes, normal, point in planar_parts(model, supports, loads, x):
+            k = int(np.argmax(np.abs(normal)))
+            if abs(normal[k]) > 1.0 - 1e-12:  # a coordinate plane: fix that axis, exactly
+                loose = nodes[~fixed[nodes, k]]
+                fixed[loose, k] = True
+                target[loose, k] = x[loose, k]
+            else:
+                free = nodes[~fixed[nodes].all(axis=1)]
+                supports = supports.guided(free, normal, point, 1e-3 * float(k_axial[nodes].max()))
+    system = System(model, supports, loads)
     free_flat = ~fixed.reshape(-1)
     dof_index = np.full(free_flat.size, -1, np.int64)
     dof_index[free_flat] = np.arange(int(free_flat.sum()))
@@ -216,7 +283,8 @@ def strain_guard(system: System, x: np.ndarray, limit: float = 2.0) -> str | Non
     if not np.all(np.isfinite(x)):
         return "positions became non-finite (NaN or inf)"
     if system.axial is not None:
-        eps = system.axial.strain(x)
+        # cables are left out: one being shortened towards zero length may be stretched many times over
+        eps = system.axial.strain(x)[~system.axial.tension_only]
         worst = float(np.abs(eps).max()) if eps.size else 0.0
         if worst > limit:
             return f"axial strain reached {worst:.3g} (limit {limit:g}): the structure blew up"

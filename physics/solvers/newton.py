@@ -265,8 +265,8 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     settings = settings or NewtonSettings()
     clock = Clock()
     x0 = initial_position(model, state)
-    system = System(model, supports, loads)
-    prob = prepare(model, supports, loads, x0, settings, system)
+    prob = prepare(model, supports, loads, x0, settings)
+    system = prob.system
     fixed = prob.fixed
     start, end = x0[fixed], prob.target[fixed]
     f_new = system.f_ext.copy()
@@ -276,7 +276,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     span = float(np.ptp(np.vstack([x0, prob.target]), axis=0).max()) or 1.0
     step_cap = 0.25 * span
 
-    softened = _softened_systems(model, supports, loads, settings)
+    softened = _softened_systems(model, system.supports, loads, settings)
     softs = 0
     hist: list[float] = []
     x = x0.copy()

@@ -16,6 +16,7 @@ assembles the sparse Hessian from a precomputed pattern.
 
 from .axial import Axial
 from .bending import ClampBending, VectorBending, bending_from_clamps, bending_from_hinges
+from .guides import PlaneGuides
 from .links import Links
 
-__all__ = ["Axial", "ClampBending", "VectorBending", "bending_from_hinges", "bending_from_clamps", "Links"]
+__all__ = ["Axial", "ClampBending", "VectorBending", "bending_from_hinges", "bending_from_clamps", "Links", "PlaneGuides"]
