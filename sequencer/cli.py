@@ -72,7 +72,12 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
                    help="override a scenario field by dotted path, e.g. geometry.rods.0.segments=16")
     p.add_argument("--resume", action="store_true", help="continue from the last completed stage in the output")
     p.add_argument("--quiet", action="store_true", help="print only errors and the final line")
-    p.add_argument("--check", action="store_true", help="validate only, do not solve (reserved; validates)")
+    p.add_argument("--check", action="store_true",
+                   help="run the scenario and compare each stage's key numbers with its committed golden values "
+                        "(tests/golden/<name>.json next to the bundled scenarios, or --golden FILE); exit 0 on a "
+                        "match, 1 with the differences")
+    p.add_argument("--golden", metavar="FILE", help="the golden JSON file for --check")
+    p.add_argument("--validate", action="store_true", help="validate only, do not solve")
     p.add_argument("--refine", action="store_true",
                    help="convergence study: double the segments until the stage results settle; report the "
                         "coarsest resolution that meets --refine-tol")
@@ -90,9 +95,21 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     except ScenarioError as e:
         print(f"error: invalid scenario\n{e}", file=sys.stderr)
         return EXIT_INVALID
-    if args.check:
+    if args.validate:
         print(f"{args.scenario}: valid ({len(loaded.spec.stages)} stages, {loaded.compiled.model.node_count} nodes)")
         return EXIT_OK
+    golden_file = None
+    if args.check:
+        from . import golden
+
+        golden_file = Path(args.golden) if args.golden else golden.golden_path(args.scenario)
+        if not golden_file.is_file():
+            print(f"error: --check: no golden file {golden_file}"
+                  + ("" if args.golden else " (give one with --golden FILE)"), file=sys.stderr)
+            return EXIT_INVALID
+        if args.resume:
+            print("error: --check runs the whole scenario; it cannot be combined with --resume", file=sys.stderr)
+            return EXIT_INVALID
     out = Path(args.output) if args.output else Path("results") / f"{loaded.spec.name}.h5"
     if args.resume and out.exists():
         from .store import is_hdf5
@@ -137,6 +154,26 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
         print(f"stages up to the failure are kept in {out}", file=sys.stderr)
         return EXIT_FAILED
     print(f"wrote {out}")
+    if golden_file is not None:
+        return _check_golden(out, golden_file)
+    return EXIT_OK
+
+
+def _check_golden(out: Path, golden_file: Path) -> int:
+    from . import golden
+
+    try:
+        expected = golden.read(golden_file)
+    except (OSError, ValueError) as e:
+        print(f"error: --check: cannot read {golden_file}: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    problems = golden.diff(golden.key_numbers(out), expected)
+    if problems:
+        print(f"check FAILED: {len(problems)} difference(s) from {golden_file}:", file=sys.stderr)
+        for line in problems:
+            print(f"  {line}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"check passed: every stage matches {golden_file}")
     return EXIT_OK
 
 

@@ -2,7 +2,8 @@
 
 Each bundled scenario is run through the CLI (``run_scenario_main``), with the
 ``--set`` overrides in ``OVERRIDES`` where the full scenario is too slow for the
-default test run. Per stage we compare: converged, iterations (exact), the final
+default test run. The key numbers and their comparison live in
+``sequencer/golden.py`` (shared with ``run-scenario --check``). Per stage we compare: converged, iterations (exact), the final
 position of a selected node (the middle node of the first rod), the reaction sums
 along x, y, z, and the extreme axial force and bending moment, against
 ``tests/golden/<scenario>.json``.
@@ -28,13 +29,11 @@ import pytest
 
 import scenarios
 from sequencer.cli import run_scenario_main
+from sequencer.golden import diff, golden_dir, key_numbers
 
 SCENARIO_DIR = pathlib.Path(scenarios.__file__).parent
 GOLDEN_DIR = pathlib.Path(__file__).parent / "golden"
 UPDATE = os.environ.get("BENDFORM_UPDATE_GOLDENS") == "1"
-REL = 1e-6
-POS_ABS = 1e-9
-FORCE_ABS_REL = 1e-6
 
 # scenario file -> --set overrides for a fast test run (none needed so far: the
 # pavilion runs at built scale in a few seconds)
@@ -50,54 +49,6 @@ def run(name: str, tmp_path) -> pathlib.Path:
         args += ["--set", s]
     assert run_scenario_main(args) == 0, f"{name} did not pass"
     return out
-
-
-def key_numbers(h5: pathlib.Path) -> dict:
-    with h5py.File(h5, "r") as f:
-        rod_nodes = f["model/rod_nodes"][0]
-        rod_nodes = rod_nodes[rod_nodes >= 0]
-        probe = int(rod_nodes[len(rod_nodes) // 2])
-        stages = {}
-        for key in sorted(f["stages"]):
-            g = f["stages"][key]
-            R = g["final/reactions"][()]
-            N = g["final/axial_force"][()]
-            M = g["final/bending_moment"][()]
-            stages[key] = {
-                "converged": bool(g.attrs["converged"]),
-                "iterations": int(g.attrs["iterations"]),
-                "probe_node": probe,
-                "probe_position": [float(v) for v in g["final/positions"][probe]],
-                "reaction_sum": [float(v) for v in R.sum(axis=0)],
-                "max_reaction": float(np.abs(R).max()) if R.size else 0.0,
-                "axial_min": float(N.min()) if N.size else 0.0,
-                "axial_max": float(N.max()) if N.size else 0.0,
-                "moment_max_abs": float(np.abs(M).max()) if M.size else 0.0,
-            }
-        return {"stages": stages}
-
-
-def diff(got: dict, exp: dict) -> list[str]:
-    """Readable list of mismatches between two key-number dicts ([] when equal)."""
-    lines = []
-    gs, es = got["stages"], exp["stages"]
-    for k in sorted(set(gs) | set(es)):
-        if k not in gs or k not in es:
-            lines.append(f"{k}: stage {'missing' if k not in gs else 'not in golden'}")
-            continue
-        g, e = gs[k], es[k]
-        force_abs = FORCE_ABS_REL * max(e["max_reaction"], 1e-300)
-        for f in sorted(set(g) | set(e)):
-            gv, ev = g.get(f), e.get(f)
-            if isinstance(ev, (bool, int)) and not isinstance(ev, float) or f == "probe_node":
-                if gv != ev:
-                    lines.append(f"{k}.{f}: got {gv}, golden {ev}")
-                continue
-            atol = POS_ABS if f.startswith("probe") else force_abs
-            gv_, ev_ = np.atleast_1d(np.asarray(gv, float)), np.atleast_1d(np.asarray(ev, float))
-            if gv_.shape != ev_.shape or not np.allclose(gv_, ev_, rtol=REL, atol=atol):
-                lines.append(f"{k}.{f}: got {gv}, golden {ev} (rtol {REL:g}, atol {atol:.3g})")
-    return lines
 
 
 @pytest.mark.parametrize("name", ALL)

@@ -1,0 +1,51 @@
+"""run-scenario --check: run a scenario and compare it with its committed golden numbers."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+from sequencer import golden
+from sequencer.cli import run_scenario_main
+
+SCENARIO = "euler.yaml"  # bundled, about a second
+
+
+def test_golden_path_is_the_repository_golden_folder():
+    path = golden.golden_path(SCENARIO)
+    assert path == pathlib.Path(__file__).parent.resolve() / "golden" / "euler.json"
+    assert path.is_file()
+
+
+def test_check_passes_against_the_committed_golden(tmp_path, capsys):
+    out = tmp_path / "e.h5"
+    assert run_scenario_main([SCENARIO, "-o", str(out), "--quiet", "--check"]) == 0
+    assert "check passed" in capsys.readouterr().out
+    assert out.is_file()
+
+
+def test_check_fails_with_a_readable_diff(tmp_path, capsys):
+    numbers = golden.read(golden.golden_path(SCENARIO))
+    numbers["stages"]["01_buckle"]["iterations"] += 1
+    numbers["stages"]["01_buckle"]["max_reaction"] *= 1.01
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(numbers))
+    code = run_scenario_main([SCENARIO, "-o", str(tmp_path / "e.h5"), "--quiet", "--check", "--golden", str(bad)])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "check FAILED: 2 difference(s)" in err
+    assert "01_buckle.iterations: got" in err and "01_buckle.max_reaction: got" in err
+
+
+def test_check_without_a_golden_is_refused_before_solving(tmp_path, capsys):
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(golden.golden_path(SCENARIO).parent.parent.parent.joinpath("scenarios", SCENARIO).read_text())
+    out = tmp_path / "m.h5"
+    assert run_scenario_main([str(mine), "-o", str(out), "--check"]) == 2
+    assert "no golden file" in capsys.readouterr().err and not out.exists()
+
+
+def test_validate_only_solves_nothing(tmp_path, capsys):
+    out = tmp_path / "v.h5"
+    assert run_scenario_main([SCENARIO, "-o", str(out), "--validate"]) == 0
+    assert "valid (2 stages" in capsys.readouterr().out and not out.exists()
