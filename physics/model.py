@@ -27,7 +27,7 @@ order in the segment length. See ``physics.terms.bending``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -254,9 +254,11 @@ def resample_polyline(points: np.ndarray, segments: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, points[:, k]) for k in range(3)])
 
 
-@dataclass
 class ModelBuilder:
     """Collects nodes, rods, bars, cables and links; ``finalize()`` freezes them.
+
+    Entities are stored in blocks of arrays (a rod adds one block of segments
+    and one of hinges), so building a lattice of 1e5 nodes costs O(n).
 
     Example::
 
@@ -267,16 +269,23 @@ class ModelBuilder:
         ends = b.rod_nodes(rod)[[0, -1]]
     """
 
-    _pos: list[np.ndarray] = field(default_factory=list)
-    _mass: list[float] = field(default_factory=list)
-    _bars: list[tuple] = field(default_factory=list)
-    _hinges: list[tuple] = field(default_factory=list)
-    _links: list[tuple] = field(default_factory=list)
-    _rods: list[tuple] = field(default_factory=list)
+    def __init__(self) -> None:
+        self._P = np.zeros((64, 3))
+        self._n = 0
+        self._extra_mass: list[tuple[int, float]] = []
+        self._bars: list[dict] = []
+        self._hinges: list[dict] = []
+        self._links: list[tuple] = []
+        self._rods: list[tuple] = []
+        self._rod_names: set[str] = set()
+        self._bar_count = 0
 
     @property
     def node_count(self) -> int:
-        return len(self._pos)
+        return self._n
+
+    def _positions(self) -> np.ndarray:
+        return self._P[: self._n]
 
     def add_node(self, position: Sequence[float], mass: float = 0.0) -> int:
         """Add one node at ``position`` [m] with an extra point mass [kg]; returns its index."""
@@ -285,13 +294,25 @@ class ModelBuilder:
             p = np.append(p, 0.0)
         if p.size != 3 or not np.all(np.isfinite(p)):
             raise ValueError(f"node position must be 2 or 3 finite numbers, got {position!r}")
-        self._pos.append(p)
-        self._mass.append(float(mass))
-        return len(self._pos) - 1
+        idx = int(self.add_nodes(p[None, :])[0])
+        if mass:
+            self._extra_mass.append((idx, float(mass)))
+        return idx
 
     def add_nodes(self, positions: np.ndarray) -> np.ndarray:
         """Add nodes at (k, 3) positions; returns their (k,) indices."""
-        return np.array([self.add_node(p) for p in np.atleast_2d(positions)], dtype=np.int64)
+        pts = np.atleast_2d(np.asarray(positions, dtype=float))
+        if pts.shape[1] == 2:
+            pts = np.column_stack([pts, np.zeros(len(pts))])
+        if pts.ndim != 2 or pts.shape[1] != 3 or not np.all(np.isfinite(pts)):
+            raise ValueError("node positions must be a (k, 2|3) array of finite numbers")
+        k = pts.shape[0]
+        while self._n + k > self._P.shape[0]:
+            self._P = np.vstack([self._P, np.zeros_like(self._P)])
+        self._P[self._n: self._n + k] = pts
+        idx = np.arange(self._n, self._n + k, dtype=np.int64)
+        self._n += k
+        return idx
 
     def add_rod(self, points: Sequence[Sequence[float]], material: Material, section: Section,
                 segments: int | None = None, max_segment_length: float | None = None,
@@ -338,38 +359,44 @@ class ModelBuilder:
             raise ValueError(f"rod {name!r}: rest must be 'given' or 'straight', got {rest!r}")
         if nodes.size < 2:
             raise ValueError(f"rod {name!r}: needs at least two nodes")
+        if nodes.min() < 0 or nodes.max() >= self._n:
+            raise ValueError(f"rod {name!r}: node index out of range")
         r = len(self._rods)
         name = name if name is not None else f"rod{r}"
-        if any(existing[0] == name for existing in self._rods):
+        if name in self._rod_names:
             raise ValueError(f"duplicate rod name {name!r}")
-        pos = np.asarray(self._pos)[nodes]
+        P = self._positions()
         seq = np.append(nodes, nodes[0]) if closed else nodes
-        seg_len = np.linalg.norm(np.diff(np.asarray(self._pos)[seq], axis=0), axis=1)
+        seg_len = np.linalg.norm(np.diff(P[seq], axis=0), axis=1)
         if np.any(seg_len <= 1e-12 * max(1.0, float(seg_len.max()))):
             bad = int(np.argmin(seg_len))
             raise ValueError(f"rod {name!r}: zero-length segment between its nodes {bad} and {bad + 1}")
-        for a, b_, L in zip(seq[:-1], seq[1:], seg_len):
-            self._bars.append((int(a), int(b_), L, material.E * section.A, section.A, False, r,
-                               material.density * section.A * L, ""))
+        k = seg_len.size
+        self._bars.append(dict(nodes=np.column_stack([seq[:-1], seq[1:]]), L=seg_len,
+                               EA=np.full(k, material.E * section.A), A=np.full(k, section.A),
+                               tension=np.zeros(k, bool), rod=np.full(k, r, np.int64),
+                               mass=material.density * section.A * seg_len, names=("",) * k))
+        self._bar_count += k
         if closed:
             trip = np.column_stack([np.roll(nodes, 1), nodes, np.roll(nodes, -1)])
-            l1 = np.roll(seg_len, 1)
-            l2 = seg_len
+            l1, l2 = np.roll(seg_len, 1), seg_len
         else:
             trip = np.column_stack([nodes[:-2], nodes[1:-1], nodes[2:]])
             l1, l2 = seg_len[:-1], seg_len[1:]
-        P = np.asarray(self._pos)
         if rest == "given" and len(trip):
             w0 = (P[trip[:, 2]] - P[trip[:, 1]]) / l2[:, None] - (P[trip[:, 1]] - P[trip[:, 0]]) / l1[:, None]
             rest_w = np.linalg.norm(w0, axis=1)
             rest_w[rest_w < 1e-12] = 0.0
         else:
             rest_w = np.zeros(len(trip))
+        h = len(trip)
         strength = material.strength if material.strength is not None else math.nan
-        for t, a, b_, w in zip(trip, l1, l2, rest_w):
-            self._hinges.append((*map(int, t), a, b_, material.E * section.I, w,
-                                 section.I / section.c, strength, r))
-        self._rods.append((name, nodes, closed, pos))
+        self._hinges.append(dict(nodes=trip.reshape(-1, 3), l=np.column_stack([l1, l2]).reshape(-1, 2),
+                                 EI=np.full(h, material.E * section.I), w=rest_w,
+                                 W=np.full(h, section.I / section.c), strength=np.full(h, strength),
+                                 rod=np.full(h, r, np.int64)))
+        self._rods.append((name, nodes, closed))
+        self._rod_names.add(name)
         return r
 
     def add_bar(self, i: int, j: int, material: Material, section: Section, rest_length: float | None = None,
@@ -377,12 +404,16 @@ class ModelBuilder:
         """Add a two-node axial element; rest length defaults to the current distance."""
         if i == j:
             raise ValueError(f"bar {name!r}: both ends are node {i}")
-        L = float(np.linalg.norm(self._pos[j] - self._pos[i])) if rest_length is None else float(rest_length)
+        P = self._positions()
+        L = float(np.linalg.norm(P[j] - P[i])) if rest_length is None else float(rest_length)
         if not L > 0:
             raise ValueError(f"bar {name!r}: rest length must be positive, got {L}")
-        self._bars.append((int(i), int(j), L, material.E * section.A, section.A, bool(tension_only), -1,
-                           material.density * section.A * L, name))
-        return len(self._bars) - 1
+        self._bars.append(dict(nodes=np.array([[i, j]], np.int64), L=np.array([L]),
+                               EA=np.array([material.E * section.A]), A=np.array([section.A]),
+                               tension=np.array([bool(tension_only)]), rod=np.array([-1], np.int64),
+                               mass=np.array([material.density * section.A * L]), names=(name,)))
+        self._bar_count += 1
+        return self._bar_count - 1
 
     def add_cable(self, i: int, j: int, material: Material, section: Section, rest_length: float | None = None,
                   name: str = "") -> int:
@@ -401,33 +432,39 @@ class ModelBuilder:
 
     def finalize(self) -> Model:
         """Freeze everything into a :class:`Model` of arrays."""
-        n = len(self._pos)
+        n = self._n
         if n == 0:
             raise ValueError("the model has no nodes")
-        pos = np.asarray(self._pos, dtype=float).reshape(n, 3)
-        bars = self._bars
-        bar_nodes = np.array([(b[0], b[1]) for b in bars], dtype=np.int64).reshape(-1, 2)
-        bar_mass = np.array([b[7] for b in bars], dtype=float)
-        mass = np.asarray(self._mass, float) + _lump(bar_nodes, bar_mass, n)
-        h = self._hinges
+        pos = self._positions().copy()
+
+        def cat(blocks, key, shape, dtype):
+            if not blocks:
+                return np.zeros(shape, dtype)
+            return np.concatenate([b[key] for b in blocks]).astype(dtype)
+
+        bars, hinges = self._bars, self._hinges
+        bar_nodes = cat(bars, "nodes", (0, 2), np.int64).reshape(-1, 2)
+        mass = _lump(bar_nodes, cat(bars, "mass", (0,), float), n)
+        for i, extra in self._extra_mass:
+            mass[i] += extra
         model = Model(
             node_position0=pos,
             node_mass=mass,
             bar_nodes=bar_nodes,
-            bar_rest_length=np.array([b[2] for b in bars], dtype=float),
-            bar_EA=np.array([b[3] for b in bars], dtype=float),
-            bar_area=np.array([b[4] for b in bars], dtype=float),
-            bar_tension_only=np.array([b[5] for b in bars], dtype=bool),
-            bar_active=np.ones(len(bars), dtype=bool),
-            bar_rod=np.array([b[6] for b in bars], dtype=np.int64),
-            bar_names=tuple(b[8] for b in bars),
-            hinge_nodes=np.array([x[:3] for x in h], dtype=np.int64).reshape(-1, 3),
-            hinge_rest_length=np.array([x[3:5] for x in h], dtype=float).reshape(-1, 2),
-            hinge_EI=np.array([x[5] for x in h], dtype=float),
-            hinge_rest_w=np.array([x[6] for x in h], dtype=float),
-            hinge_section_modulus=np.array([x[7] for x in h], dtype=float),
-            hinge_strength=np.array([x[8] for x in h], dtype=float),
-            hinge_rod=np.array([x[9] for x in h], dtype=np.int64),
+            bar_rest_length=cat(bars, "L", (0,), float),
+            bar_EA=cat(bars, "EA", (0,), float),
+            bar_area=cat(bars, "A", (0,), float),
+            bar_tension_only=cat(bars, "tension", (0,), bool),
+            bar_active=np.ones(bar_nodes.shape[0], dtype=bool),
+            bar_rod=cat(bars, "rod", (0,), np.int64),
+            bar_names=tuple(nm for b in bars for nm in b["names"]),
+            hinge_nodes=cat(hinges, "nodes", (0, 3), np.int64).reshape(-1, 3),
+            hinge_rest_length=cat(hinges, "l", (0, 2), float).reshape(-1, 2),
+            hinge_EI=cat(hinges, "EI", (0,), float),
+            hinge_rest_w=cat(hinges, "w", (0,), float),
+            hinge_section_modulus=cat(hinges, "W", (0,), float),
+            hinge_strength=cat(hinges, "strength", (0,), float),
+            hinge_rod=cat(hinges, "rod", (0,), np.int64),
             link_nodes=np.zeros((0, 2), dtype=np.int64),
             link_stiffness=np.zeros(0),
             link_active=np.zeros(0, dtype=bool),

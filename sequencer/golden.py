@@ -7,8 +7,9 @@ reaction sums along x, y, z, the largest reaction, and the extreme axial force
 and bending moment.
 
 Tolerances: runs are deterministic, so floats are compared at relative 1e-6,
-with an absolute floor of 1e-6 times the stage's largest reaction force (forces)
-or 1e-9 m (positions) for values that are zero up to round-off.
+with an absolute floor, for values that are zero up to round-off, of 1e-6
+times the stage's force scale (its largest reaction or member force) for
+forces and 1e-9 m for positions.
 """
 
 from __future__ import annotations
@@ -36,31 +37,29 @@ def golden_path(scenario_file: str | Path) -> Path:
 
 
 def key_numbers(h5: str | Path) -> dict:
-    """The key numbers of every stage of a run (a JSON-able dict)."""
-    import h5py
+    """The key numbers of every stage of a run (a JSON-able dict), read through the store."""
+    from . import store
 
-    with h5py.File(h5, "r") as f:
-        rod_nodes = f["model/rod_nodes"][0]
-        rod_nodes = rod_nodes[rod_nodes >= 0]
-        probe = int(rod_nodes[len(rod_nodes) // 2])
-        stages = {}
-        for key in sorted(f["stages"]):
-            g = f["stages"][key]
-            R = g["final/reactions"][()]
-            N = g["final/axial_force"][()]
-            M = g["final/bending_moment"][()]
-            stages[key] = {
-                "converged": bool(g.attrs["converged"]),
-                "iterations": int(g.attrs["iterations"]),
-                "probe_node": probe,
-                "probe_position": [float(v) for v in g["final/positions"][probe]],
-                "reaction_sum": [float(v) for v in R.sum(axis=0)],
-                "max_reaction": float(np.abs(R).max()) if R.size else 0.0,
-                "axial_min": float(N.min()) if N.size else 0.0,
-                "axial_max": float(N.max()) if N.size else 0.0,
-                "moment_max_abs": float(np.abs(M).max()) if M.size else 0.0,
-            }
-        return {"stages": stages}
+    rod_nodes = store.read_model(h5)["rod_nodes"][0]
+    rod_nodes = rod_nodes[rod_nodes >= 0]
+    probe = int(rod_nodes[len(rod_nodes) // 2])
+    _, infos = store.read_run(h5)
+    stages = {}
+    for info in sorted(infos, key=lambda i: i.key):
+        d = store.read_stage(h5, info.key)
+        R, N, M = d["final/reactions"], d["final/axial_force"], d["final/bending_moment"]
+        stages[info.key] = {
+            "converged": bool(info.attrs["converged"]),
+            "iterations": int(info.attrs["iterations"]),
+            "probe_node": probe,
+            "probe_position": [float(v) for v in d["final/positions"][probe]],
+            "reaction_sum": [float(v) for v in R.sum(axis=0)],
+            "max_reaction": float(np.abs(R).max()) if R.size else 0.0,
+            "axial_min": float(N.min()) if N.size else 0.0,
+            "axial_max": float(N.max()) if N.size else 0.0,
+            "moment_max_abs": float(np.abs(M).max()) if M.size else 0.0,
+        }
+    return {"stages": stages}
 
 
 def diff(got: dict, exp: dict) -> list[str]:
@@ -72,7 +71,8 @@ def diff(got: dict, exp: dict) -> list[str]:
             lines.append(f"{k}: stage {'missing' if k not in gs else 'not in golden'}")
             continue
         g, e = gs[k], es[k]
-        force_abs = FORCE_ABS_REL * max(e["max_reaction"], 1e-300)
+        # the force scale of a stage: its largest reaction or member force
+        force_abs = FORCE_ABS_REL * max(e["max_reaction"], abs(e["axial_min"]), abs(e["axial_max"]), 1e-300)
         for f in sorted(set(g) | set(e)):
             gv, ev = g.get(f), e.get(f)
             if isinstance(ev, (bool, int)) and not isinstance(ev, float) or f == "probe_node":

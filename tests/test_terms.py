@@ -137,3 +137,20 @@ def test_plane_guides_gradient_and_hessian():
     nrm = rng.normal(size=(3, 3))
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     _fd_check(PlaneGuides(np.array([0, 2, 3]), nrm, rng.normal(size=(3, 3)), np.array([3.0, 1.0, 2.0])), x)
+
+
+@pytest.mark.parametrize("backend", ["superlu", "cholmod"])
+def test_factor_pd_refuses_indefinite_and_solves_definite(backend):
+    import scipy.sparse as sp
+
+    from physics import linalg
+
+    if backend == "cholmod" and not linalg.has_cholmod():
+        pytest.skip("CHOLMOD is not installed (pip install '.[fast]' after apt-get install libsuitesparse-dev)")
+    n = 40
+    lap = sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsr()
+    b = rng.normal(size=n)
+    solve = linalg.factor_pd(lap, backend)
+    np.testing.assert_allclose(lap @ solve(b), b, atol=1e-10)
+    assert linalg.factor_pd(lap - 0.01 * sp.eye(n), backend) is None  # one eigenvalue below 0.01
+    assert linalg.factor_pd(sp.diags(np.r_[np.ones(n - 1), -1e-9]).tocsr(), backend) is None

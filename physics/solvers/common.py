@@ -63,6 +63,8 @@ class NewtonSettings(Settings):
     check_stability: at convergence, count negative eigenvalues of the exact
         Hessian (its inertia); an unstable equilibrium is left downhill along
         the most negative curvature direction up to ``max_escapes`` times.
+    linear_solver: "auto" (CHOLMOD when installed, else SuperLU), "cholmod" or
+        "superlu" (see physics.linalg).
     axial_continuation: when an increment fails within ``fast_fail_iter``
         iterations, retry it with softened bars first (see
         newton._softened_systems) before cutting it back.
@@ -80,6 +82,7 @@ class NewtonSettings(Settings):
     max_escapes: int = 3
     axial_continuation: bool = True
     fast_fail_iter: int = 15
+    linear_solver: str = "auto"
     previous_loads: Loads | None = None
 
 

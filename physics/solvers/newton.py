@@ -27,29 +27,36 @@ from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
+from ..linalg import factor_pd
 from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
 from .common import Clock, NewtonSettings, harmonic_spread, initial_position, prepare, strain_guard
 
 
-def _factor(H: sp.csr_matrix, mu: float, D: np.ndarray):
-    """Factor H + mu diag(D); returns (lu, number of non-positive pivots) or (None, -1) if singular."""
+def _factor(H: sp.csr_matrix, mu: float, D: np.ndarray | None, backend: str = "auto"):
+    """A solver for H + mu diag(D), or None when that is not positive definite."""
     A = H if mu == 0 or D is None else H + sp.diags(mu * D)
-    try:
-        lu = splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
-    except RuntimeError:
-        return None, -1
-    d = lu.U.diagonal()
-    if not np.all(np.isfinite(d)):
-        return None, -1
-    return lu, int(np.count_nonzero(d <= 0))
+    return factor_pd(A, backend)
 
 
-def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, steps: int = 3) -> np.ndarray:
+def _shifted_factor(H: sp.csr_matrix, mu: float, backend: str, tries: int = 60):
+    """(solver, mu, tries): the smallest shift mu' >= mu/4 (x4 steps) making H + mu' D positive definite."""
+    D = np.abs(H.diagonal())
+    D[D == 0] = D.max() if D.size and D.max() > 0 else 1.0
+    mu = mu / 4.0 if mu > 1e-10 else 0.0
+    solve = _factor(H, mu, D, backend)
+    k = 0
+    while solve is None and k < tries:
+        mu = max(mu * 4.0, 1e-8)
+        solve = _factor(H, mu, D, backend)
+        k += 1
+    return solve, mu, k
+
+
+def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, backend: str = "auto",
+               steps: int = 3) -> np.ndarray:
     """Spread a jump of the prescribed dofs into the structure.
 
     1. Harmonic extension (``common.harmonic_spread``).
@@ -64,14 +71,7 @@ def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, steps: int =
         return xt
     out = harmonic_spread(system, prob, x, xt)
     H = system.hessian(x, prob.dof_index)
-    D = np.abs(H.diagonal())
-    D[D == 0] = D.max() if D.max() > 0 else 1.0
-    mu, lu = 0.0, None
-    for _ in range(40):
-        lu, neg = _factor(H, mu, D)
-        if lu is not None and neg == 0:
-            break
-        mu = max(4.0 * mu, 1e-8)
+    lu, _, _ = _shifted_factor(H, 0.0, backend)
     if lu is None:
         return out
     free = prob.free_flat
@@ -79,7 +79,7 @@ def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, steps: int =
     betas = 2.0 ** -np.arange(0, 30)
     for _ in range(steps):
         f, _ = system.forces(out)
-        d = lu.solve(f.reshape(-1)[free])
+        d = lu(f.reshape(-1)[free])
         base = out.reshape(-1)
         improved = False
         for beta in betas:
@@ -117,7 +117,7 @@ def _corrected_search(system: System, xf: np.ndarray, free: np.ndarray, dx: np.n
         candidates = []
         if second_order:
             fa, _ = system.forces(xa)
-            corr = lu.solve(fa.reshape(-1)[free]) - (1.0 - alpha) * dx
+            corr = lu(fa.reshape(-1)[free]) - (1.0 - alpha) * dx
             if np.all(np.isfinite(corr)) and np.abs(corr).max() <= alpha * np.abs(dx).max():
                 xc = xa.reshape(-1).copy()
                 xc[free] += corr
@@ -132,22 +132,29 @@ def _corrected_search(system: System, xf: np.ndarray, free: np.ndarray, dx: np.n
     return None, E0, 0.0
 
 
-def _negative_curvature_direction(H: sp.csr_matrix) -> np.ndarray | None:
-    """Unit eigenvector of the most negative eigenvalue of H, or None."""
-    try:
-        from scipy.sparse.linalg import eigsh
-        vals, vecs = eigsh(H, k=1, which="SA", tol=1e-6, maxiter=5000)
-    except Exception:  # ARPACK did not converge: no escape direction
+def _negative_curvature_direction(H: sp.csr_matrix, backend: str, iterations: int = 30) -> np.ndarray | None:
+    """A direction v with v^T H v < 0 (an unstable mode), scaled to max |v| = 1, or None.
+
+    Inverse iteration with the smallest positive definite shift of H: it
+    converges to the mode of lowest shifted curvature, which is where H is
+    most negative. Deterministic (fixed start vector) and one factorisation.
+    """
+    solve, _, _ = _shifted_factor(H, 0.0, backend)
+    if solve is None:
         return None
-    if vals[0] >= 0:
+    n = H.shape[0]
+    v = 1.0 + 0.01 * np.cos(np.arange(n))
+    for _ in range(iterations):
+        v = solve(v)
+        v /= np.abs(v).max()
+    if not float(v @ (H @ v)) < 0:
         return None
-    v = vecs[:, 0]
-    return v / np.abs(v).max()
+    return v
 
 
-def _escape(system: System, prob, x: np.ndarray, H: sp.csr_matrix, span: float) -> np.ndarray | None:
-    """Leave an unstable equilibrium downhill along the most negative curvature direction."""
-    v = _negative_curvature_direction(H)
+def _escape(system: System, prob, x: np.ndarray, H: sp.csr_matrix, span: float, backend: str) -> np.ndarray | None:
+    """Leave an unstable equilibrium downhill along a negative curvature direction."""
+    v = _negative_curvature_direction(H, backend)
     if v is None:
         return None
     free = prob.free_flat
@@ -182,12 +189,11 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
             if not settings.check_stability:
                 return True, x, it, res, "converged", None
             H = system.hessian(x, prob.dof_index)
-            lu, neg = _factor(H, 0.0, None)
-            if lu is not None and neg == 0:
+            if _factor(H, 0.0, None, settings.linear_solver) is not None:
                 return True, x, it, res, "converged", True
             if escapes >= settings.max_escapes:
                 return True, x, it, res, "converged", False
-            xe = _escape(system, prob, x, H, step_cap)
+            xe = _escape(system, prob, x, H, step_cap, settings.linear_solver)
             escapes += 1
             if xe is None:
                 return True, x, it, res, "converged", False
@@ -202,18 +208,10 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         else:
             mode = settings.geometric_stiffness
         H = system.hessian(x, prob.dof_index, mode)
-        D = np.abs(H.diagonal())
-        D[D == 0] = D.max() if D.max() > 0 else 1.0
-        mu = mu / 4.0 if mu > 1e-10 else 0.0
-        lu, neg = _factor(H, mu, D)
-        tries = 0
-        while (lu is None or neg > 0) and tries < 60:
-            mu = max(mu * 4.0, 1e-8)
-            lu, neg = _factor(H, mu, D)
-            tries += 1
-        if lu is None or neg > 0:
+        lu, mu, tries = _shifted_factor(H, mu, settings.linear_solver)
+        if lu is None:
             return False, x, it, res, "failed: no positive definite shift of the Hessian found", None
-        dx = lu.solve(r)
+        dx = lu(r)
         big = float(np.abs(dx).max())
         if big > step_cap:
             dx *= step_cap / big
@@ -294,7 +292,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             xt += (s_try - s_done) / (s_done - s_prev) * (x - x_prev)
         xt[fixed] = start + s_try * (end - start)
         if x_prev is None or s_done <= s_prev:
-            xt = _predictor(system, prob, x, xt)
+            xt = _predictor(system, prob, x, xt, settings.linear_solver)
         system.f_ext = f_old + s_try * (f_new - f_old) if ramp_loads else f_new
         fast = replace(settings, max_iter=min(settings.max_iter, settings.fast_fail_iter)) if softened else settings
         ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap)
