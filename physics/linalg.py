@@ -27,9 +27,14 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 try:  # optional
-    from sksparse.cholmod import CholmodError, CholmodNotPositiveDefiniteError, cholesky as _cholmod_cholesky
+    from sksparse.cholmod import CholmodError, CholmodNotPositiveDefiniteError, analyze as _cholmod_analyze
+    from sksparse.cholmod import cholesky as _cholmod_cholesky
 except ImportError:  # pragma: no cover - depends on the machine
     _cholmod_cholesky = None
+
+# CHOLMOD's symbolic analysis (ordering, elimination tree) depends only on the
+# pattern, which stays the same over the iterations and increments of a solve
+_SYMBOLIC: dict[tuple, object] = {}
 
 Solve = Callable[[np.ndarray], np.ndarray]
 
@@ -58,11 +63,18 @@ def factor_pd(A: sp.spmatrix, backend: str = "auto") -> Solve | None:
     if A.shape[0] == 0:
         return lambda b: np.zeros(0)
     if backend == "cholmod":
+        A = sp.csc_matrix(A)
+        A.sort_indices()
+        key = (A.shape[0], A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
         try:  # supernodal L L^T: refuses a matrix that is not positive definite
-            f = _cholmod_cholesky(sp.csc_matrix(A), mode="supernodal")
+            symbolic = _SYMBOLIC.get(key)
+            if symbolic is None:
+                if len(_SYMBOLIC) > 8:
+                    _SYMBOLIC.clear()
+                symbolic = _SYMBOLIC[key] = _cholmod_analyze(A, mode="supernodal")
+            return symbolic.cholesky(A)
         except (CholmodNotPositiveDefiniteError, CholmodError):
             return None
-        return f
     try:
         lu = splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                   options={"SymmetricMode": True})
