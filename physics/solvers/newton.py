@@ -252,7 +252,7 @@ def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: 
     levels = [10.0 ** k for k in (1, 3)]
     out = []
     for target in levels:
-        if target * 10 < r:
+        if 2 * target < r:
             out.append(System(replace(model, bar_EA=model.bar_EA * (target / r)), supports, loads))
     return out
 
