@@ -20,6 +20,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ._two_node import blocks, incidence
+
 
 class Axial:
     linear = False
@@ -34,10 +36,7 @@ class Axial:
     # --- operator form used by System: d = B x, forces = -B^T g(d)
     def operator(self, n: int) -> sp.csr_matrix:
         """(e, n) incidence: row k is x_b - x_a of element k."""
-        e = self.nodes.shape[0]
-        rows = np.repeat(np.arange(e), 2)
-        vals = np.tile([-1.0, 1.0], e)
-        return sp.csr_matrix((vals, (rows, self.nodes.ravel())), shape=(e, n))
+        return incidence(self.nodes, n)
 
     coef_max = 1.0
 
@@ -114,10 +113,4 @@ class Axial:
         elif geometric != "exact":
             raise ValueError(f"unknown geometric stiffness mode {geometric!r}")
         g = (N / L)[:, None, None]
-        K = k[:, None, None] * ee + g * (np.eye(3)[None] - ee)
-        H = np.empty((len(L), 6, 6))
-        H[:, :3, :3] = K
-        H[:, 3:, 3:] = K
-        H[:, :3, 3:] = -K
-        H[:, 3:, :3] = -K
-        return H
+        return blocks(k[:, None, None] * ee + g * (np.eye(3)[None] - ee))

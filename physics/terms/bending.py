@@ -33,6 +33,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ._two_node import blocks, incidence
+
 
 class VectorBending:
     def __init__(self, nodes: np.ndarray, coeff: np.ndarray, stiffness: np.ndarray, rest_w: np.ndarray,
@@ -154,8 +156,7 @@ class ClampBending:
     coef_max = 1.0
 
     def operator(self, n: int) -> sp.csr_matrix:
-        e = self.nodes.shape[0]
-        return sp.csr_matrix((np.tile([-1.0, 1.0], e), (np.repeat(np.arange(e), 2), self.nodes.ravel())), shape=(e, n))
+        return incidence(self.nodes, n)
 
     def force_from(self, d: np.ndarray) -> np.ndarray:
         return self.k[:, None] * np.einsum("cij,cj->ci", self.P, d)
@@ -178,12 +179,7 @@ class ClampBending:
 
     def element_hessian(self, x: np.ndarray) -> np.ndarray:
         K = self.k[:, None, None] * self.P
-        H = np.empty((len(self.k), 6, 6))
-        H[:, :3, :3] = K
-        H[:, 3:, 3:] = K
-        H[:, :3, 3:] = -K
-        H[:, 3:, :3] = -K
-        return H
+        return blocks(K)
 
     def curvature(self, x: np.ndarray) -> np.ndarray:
         return 2.0 * np.linalg.norm(self.p(x), axis=1) / self.l**2

@@ -8,6 +8,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ._two_node import blocks, incidence
+
 
 class Links:
     linear = True
@@ -19,8 +21,7 @@ class Links:
     coef_max = 1.0
 
     def operator(self, n: int) -> sp.csr_matrix:
-        e = self.nodes.shape[0]
-        return sp.csr_matrix((np.tile([-1.0, 1.0], e), (np.repeat(np.arange(e), 2), self.nodes.ravel())), shape=(e, n))
+        return incidence(self.nodes, n)
 
     def force_from(self, d: np.ndarray) -> np.ndarray:
         return self.k[:, None] * d
@@ -42,9 +43,4 @@ class Links:
 
     def element_hessian(self, x: np.ndarray) -> np.ndarray:
         K = self.k[:, None, None] * np.eye(3)[None]
-        H = np.empty((len(self.k), 6, 6))
-        H[:, :3, :3] = K
-        H[:, 3:, 3:] = K
-        H[:, :3, 3:] = -K
-        H[:, 3:, :3] = -K
-        return H
+        return blocks(K)
