@@ -177,11 +177,18 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
     free = prob.free_flat
     mu = 0.0
     escapes = 0
-    # far from equilibrium: no geometric stiffness with bending (Gauss-Newton), only its tensile part without
+    # far from equilibrium: no geometric stiffness with bending (Gauss-Newton), only its tensile part without;
+    # Gauss-Newton that stalls (the residual not halved twice running: membrane action, where tension
+    # stiffens the structure) switches to the tensile part for the rest of the increment
     far_mode = "none" if system.bending is not None else "tension"
+    slow = 0
     for it in range(settings.max_iter):
         f, scale = system.forces(x)
         res = prob.residual(f, scale)
+        if it and far_mode == "none":
+            slow = slow + 1 if res > 0.5 * hist[-1] else 0
+            if slow >= 3:
+                far_mode = "tension"
         hist.append(res)
         if settings.observer is not None and settings.record_every and (it0 + it) % settings.record_every == 0:
             settings.observer(it0 + it, x, res)
