@@ -22,8 +22,8 @@ import numpy as np
 from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
-from .common import Clock, DynamicRelaxationSettings, harmonic_spread, initial_position, prepare
-from .explicit import DivergenceGuard, energy_scale
+from .common import Clock, DynamicRelaxationSettings
+from .explicit import guard_for, start
 
 
 def fictitious_mass(system: System, x: np.ndarray, dt: float, mass_factor: float) -> np.ndarray:
@@ -38,15 +38,11 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
           settings: DynamicRelaxationSettings | None = None) -> tuple[State, Report]:
     settings = settings or DynamicRelaxationSettings()
     clock = Clock()
-    x = initial_position(model, state)
-    prob = prepare(model, supports, loads, x, settings)
-    system = prob.system
-    x = harmonic_spread(system, prob, x, prob.apply_targets(x))
-    fixed = prob.fixed
+    prob, x = start(model, supports, loads, state, settings)
+    system, fixed = prob.system, prob.fixed
     dt = float(settings.dt)
     m = fictitious_mass(system, x, dt, settings.mass_factor)
-    span = float(np.ptp(x, axis=0).max()) or 1.0
-    guard = DivergenceGuard(system, span, energy_scale(system, x))
+    guard = guard_for(system, x)
     v = np.zeros_like(x)
     ke_prev = 0.0
     last_update = 0

@@ -12,7 +12,7 @@ from collections import deque
 import numpy as np
 
 from ..system import System
-from .common import strain_guard
+from .common import harmonic_spread, initial_position, prepare, strain_guard
 
 
 class DivergenceGuard:
@@ -55,3 +55,15 @@ def energy_scale(system: System, x: np.ndarray) -> float:
     f . x = 0 at the start, yet does work as soon as the rod bends)."""
     span = float(np.ptp(x, axis=0).max()) if x.size else 0.0
     return system.internal_energy(x) + float(np.abs(system.f_ext).sum()) * span + 1e-300
+
+
+def start(model, supports, loads, state, settings):
+    """(problem, positions) an explicit integration starts from: targets applied, their jump spread."""
+    x = initial_position(model, state)
+    prob = prepare(model, supports, loads, x, settings)
+    return prob, harmonic_spread(prob.system, prob, x, prob.apply_targets(x))
+
+
+def guard_for(system: System, x: np.ndarray) -> DivergenceGuard:
+    span = float(np.ptp(x, axis=0).max()) or 1.0
+    return DivergenceGuard(system, span, energy_scale(system, x))

@@ -16,19 +16,16 @@ import numpy as np
 from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
-from .common import Clock, VerletSettings, harmonic_spread, initial_position, prepare, stable_time_step
-from .explicit import DivergenceGuard, energy_scale
+from .common import Clock, VerletSettings, stable_time_step
+from .explicit import guard_for, start
 
 
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
           settings: VerletSettings | None = None) -> tuple[State, Report]:
     settings = settings or VerletSettings()
     clock = Clock()
-    x = initial_position(model, state)
-    prob = prepare(model, supports, loads, x, settings)
-    system = prob.system
-    x = harmonic_spread(system, prob, x, prob.apply_targets(x))
-    fixed = prob.fixed
+    prob, x = start(model, supports, loads, state, settings)
+    system, fixed = prob.system, prob.fixed
     mass = model.node_mass.copy()
     positive = mass[mass > 0]
     mass[mass <= 0] = positive.min() if positive.size else 1.0
@@ -41,8 +38,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
         dt = 1.0
     v0 = state.velocity if state is not None and state.velocity is not None else np.zeros_like(x)
     x_prev = x - dt * np.where(fixed, 0.0, v0)
-    span = float(np.ptp(x, axis=0).max()) or 1.0
-    guard = DivergenceGuard(system, span, energy_scale(system, x))
+    guard = guard_for(system, x)
     res_hist, ke_hist = [], []
     reason, converged, diverged = "", False, False
     res = float("nan")
