@@ -172,15 +172,16 @@ def _escape(system: System, prob, x: np.ndarray, H: sp.csr_matrix, span: float, 
 
 
 def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist: list, it0: int,
-             step_cap: float):
+             step_cap: float, prescribed_motion: bool = True):
     """Newton iterations at fixed targets. Returns (ok, x, iterations, residual, reason, stable)."""
     free = prob.free_flat
     mu = 0.0
     escapes = 0
-    # far from equilibrium: no geometric stiffness with bending (Gauss-Newton), only its tensile part without;
+    # far from equilibrium: no geometric stiffness with bending under prescribed motion (Gauss-Newton: the
+    # compressive forces of a rod pushed past buckling mislead), else only its tensile part;
     # Gauss-Newton that stalls (the residual not halved twice running: membrane action, where tension
     # stiffens the structure) switches to the tensile part for the rest of the increment
-    far_mode = "none" if system.bending is not None else "tension"
+    far_mode = "none" if system.bending is not None and prescribed_motion else "tension"
     slow = 0
     for it in range(settings.max_iter):
         f, scale = system.forces(x)
@@ -235,6 +236,12 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
     return prob.done(res, settings.tol), x, settings.max_iter, res, "iteration limit", None
 
 
+def _clamps_hold(system: System, x: np.ndarray) -> bool:
+    """Whether every clamped end already points along its clamp tangent (no clamp is being turned)."""
+    c = system.clamps
+    return c is None or float(np.abs(c.p(x)).max(initial=0.0)) <= 1e-12 * float(c.l.max())
+
+
 def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: NewtonSettings) -> list[System]:
     """Copies of the system with soft bars, for axial-stiffness continuation.
 
@@ -278,7 +285,11 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     # loads ramp from those in force before (none, unless the caller says otherwise)
     f_old = settings.previous_loads.external(model) if settings.previous_loads is not None else np.zeros_like(f_new)
     ramp_loads = not np.array_equal(f_old, f_new)
+    # only the loads change (no support moved or turned, no rest length changed): the far-from-equilibrium
+    # Hessian keeps the tensile geometric stiffness, which carries the membrane action of a loaded shell
     span = float(np.ptp(np.vstack([x0, prob.target]), axis=0).max()) or 1.0
+    moving = not (ramp_loads and np.array_equal(start, end) and _clamps_hold(system, x0)
+                  and system.internal_energy(x0) <= 1e-9 * float(np.abs(f_new - f_old).sum()) * span)
     step_cap = 0.25 * span
 
     softened = _softened_systems(model, system.supports, loads, settings)
@@ -302,16 +313,16 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             xt = _predictor(system, prob, x, xt, settings.linear_solver)
         system.f_ext = f_old + s_try * (f_new - f_old) if ramp_loads else f_new
         fast = replace(settings, max_iter=min(settings.max_iter, settings.fast_fail_iter)) if softened else settings
-        ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap)
+        ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap, moving)
         iterations += its
         for soft in softened if not ok else ():
             # axial-stiffness continuation: solve with soft bars, then stiffen back in steps
             soft.f_ext = system.f_ext
-            ok, xs, its, res, why, _ = _iterate(soft, prob, xt, settings, hist, iterations, step_cap)
+            ok, xs, its, res, why, _ = _iterate(soft, prob, xt, settings, hist, iterations, step_cap, moving)
             iterations += its
             if not ok:
                 continue
-            ok, xn, its, res, why, stable = _iterate(system, prob, xs, settings, hist, iterations, step_cap)
+            ok, xn, its, res, why, stable = _iterate(system, prob, xs, settings, hist, iterations, step_cap, moving)
             iterations += its
             if ok:
                 softs += 1
