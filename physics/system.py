@@ -25,7 +25,7 @@ import scipy.sparse as sp
 
 from .model import Model
 from .state import Loads, Supports
-from .terms import Axial, Links, PlaneGuides, VectorBending, bending_from_clamps, bending_from_hinges
+from .terms import Axial, Links, PlaneGuides, bending_from_clamps, bending_from_hinges
 
 
 _PATTERN_CACHE: "weakref.WeakKeyDictionary[Model, dict]" = weakref.WeakKeyDictionary()

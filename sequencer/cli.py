@@ -228,7 +228,7 @@ def scenario_history_main(argv: list[str] | None = None) -> int:
         d = store.read_stage(path, s.key)
         print(f"\nstage {s.key}: {s.attrs['reason']}")
         if s.attrs.get("failures"):
-            print(f"  failed expectations:\n    " + str(s.attrs["failures"]).replace("\n", "\n    "))
+            print("  failed expectations:\n    " + str(s.attrs["failures"]).replace("\n", "\n    "))
         res = d["history/residual"]
         pick = np.unique(np.linspace(0, len(res) - 1, min(len(res), 12)).astype(int)) if len(res) else []
         print("  convergence (iteration: relative residual): "

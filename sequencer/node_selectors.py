@@ -15,7 +15,7 @@ import numpy as np
 from physics import Model
 
 from .errors import FieldError, unknown
-from .fields import Box, Many, Named, Near
+from .fields import Box, Many, Near
 
 _ROD_PART = re.compile(r"^(?P<rod>[A-Za-z_][A-Za-z0-9_\-]*)(?:\.(?P<part>start|end|mid|-?\d+)|@(?P<frac>[-+0-9.eE]+))$")
 

@@ -53,7 +53,7 @@ import numpy as np
 
 from . import store
 from .errors import Issue, ScenarioError, unknown
-from .yamlio import load_yaml, parse_value
+from .yamlio import load_yaml
 
 SWEEP_KEYS = ("name", "description", "scenario", "set", "combine", "axes", "variants", "output", "chart")
 CHART_KEYS = ("metric", "x", "series")

@@ -29,7 +29,7 @@ import pytest
 
 import scenarios
 from sequencer.cli import run_scenario_main
-from sequencer.golden import diff, golden_dir, key_numbers
+from sequencer.golden import diff, key_numbers
 
 SCENARIO_DIR = pathlib.Path(scenarios.__file__).parent
 GOLDEN_DIR = pathlib.Path(__file__).parent / "golden"

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..model import Model
 from ..state import Loads, Report, State, Supports
-from ..system import System
 from .common import Clock, VerletSettings, stable_time_step
 from .explicit import guard_for, start
 
