@@ -31,6 +31,18 @@ from .terms import Axial, Links, PlaneGuides, bending_from_clamps, bending_from_
 _PATTERN_CACHE: "weakref.WeakKeyDictionary[Model, dict]" = weakref.WeakKeyDictionary()
 
 
+def _unique_inverse(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.unique(keys, return_inverse=True) with one sort instead of two."""
+    order = np.argsort(keys, kind="stable")
+    ordered = keys[order]
+    new = np.empty(ordered.size, bool)
+    new[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=new[1:])
+    inverse = np.empty(keys.size, np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    return ordered[new], inverse
+
+
 @dataclass
 class _Pattern:
     """CSR pattern of the Hessian restricted to ``dof_index >= 0`` rows and columns."""
@@ -174,7 +186,7 @@ class System:
         keys = rows[keep].astype(np.int64) * max(size, 1) + cols[keep]
         # every diagonal entry exists, so a regularising shift can always be added
         diag = np.arange(size, dtype=np.int64) * (size + 1) if size else np.zeros(0, np.int64)
-        uniq, inverse = np.unique(np.concatenate([keys, diag]), return_inverse=True)
+        uniq, inverse = _unique_inverse(np.concatenate([keys, diag]))
         slot = inverse[: keys.size]
         urow = uniq // max(size, 1)
         indptr = np.concatenate([[0], np.cumsum(np.bincount(urow, minlength=size))])

@@ -60,10 +60,12 @@ class NewtonSettings(Settings):
         stiffness) for scenes with bending and only the tensile geometric
         stiffness for cable nets and trusses, then the exact Hessian; or
         "exact", "tension", "none" throughout.
-    check_stability: at convergence, count negative eigenvalues of the exact
-        Hessian (its inertia); an unstable equilibrium is left downhill along
-        the most negative curvature direction up to ``max_escapes`` times.
-    linear_solver: "auto" (CHOLMOD when installed, else SuperLU), "cholmod" or
+    check_stability: at convergence, test the exact Hessian for positive
+        definiteness (the last iteration's unshifted exact factorisation counts
+        when the final correction was under 0.1 % of the increment's motion); an
+        unstable equilibrium is left downhill along a negative curvature
+        direction up to ``max_escapes`` times.
+    linear_solver: "auto" (CHOLMOD above 2e4 unknowns when installed, else SuperLU), "cholmod" or
         "superlu" (see physics.linalg).
     axial_continuation: when an increment fails within ``fast_fail_iter``
         iterations, retry it with softened bars first (see
@@ -77,7 +79,7 @@ class NewtonSettings(Settings):
     max_increments: int = 400
     second_order: bool = True
     geometric_stiffness: str = "auto"
-    exact_hessian_below: float = 1e-4
+    exact_hessian_below: float = 1e-3
     check_stability: bool = True
     max_escapes: int = 3
     axial_continuation: bool = True

@@ -183,6 +183,8 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
     # stiffens the structure) switches to the tensile part for the rest of the increment
     far_mode = "none" if system.bending is not None and prescribed_motion else "tension"
     slow = 0
+    x_start = x
+    exact_pd_at = None  # where the exact Hessian was last positive definite without a shift
     for it in range(settings.max_iter):
         f, scale = system.forces(x)
         res = prob.residual(f, scale)
@@ -196,6 +198,11 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         if prob.done(res, settings.tol):
             if not settings.check_stability:
                 return True, x, it, res, "converged", None
+            if exact_pd_at is not None and (float(np.abs(x - exact_pd_at).max())
+                                            <= 1e-3 * float(np.abs(x - x_start).max())):
+                # the tangent of the last iteration: the exact Hessian, positive definite unshifted, at a
+                # point whose distance to here is under 0.1 % of the increment's motion
+                return True, x, it, res, "converged", True
             H = system.hessian(x, prob.dof_index)
             if _factor(H, 0.0, None, settings.linear_solver) is not None:
                 return True, x, it, res, "converged", True
@@ -217,6 +224,7 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
             mode = settings.geometric_stiffness
         H = system.hessian(x, prob.dof_index, mode)
         lu, mu, tries = _shifted_factor(H, mu, settings.linear_solver)
+        exact_pd_at = x if (mode == "exact" and mu == 0.0 and lu is not None) else None
         if lu is None:
             return False, x, it, res, "failed: no positive definite shift of the Hessian found", None
         dx = lu(r)
