@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="an override applied to every variant")
     p.add_argument("-o", "--output", help="output folder (default: the sweep's output, or results/<name>)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="use a running Dask cluster, e.g. tcp://10.0.0.5:8786 "
+    p.add_argument("--scheduler", metavar="ADDRESS", help="use a running Dask cluster, e.g. tcp://scheduler-host:8786 "
                                                           "(the output folder must be shared with its workers)")
     p.add_argument("--workers", type=int, help="local cluster: number of worker processes (default: the cores)")
     p.add_argument("--threads", action="store_true", help="local cluster: worker threads in this process")
