@@ -173,3 +173,17 @@ def test_a_planar_part_in_an_oblique_plane_stays_in_it():
     assert np.abs(off_plane).max() < 1e-12
     ref, _ = solve(*pinned_elastica(60)[:4])
     assert out.position[:, 2].max() == pytest.approx(ref.position[:, 1].max(), rel=1e-9)
+
+
+@pytest.mark.parametrize("case", ["elastica", "cantilever"])
+def test_linear_solver_backends_agree(case):
+    """Newton with CHOLMOD and with SuperLU finds the same equilibrium (the backend is only speed)."""
+    from physics import linalg
+
+    if not linalg.has_cholmod():
+        pytest.skip("CHOLMOD is not installed (pip install '.[fast]' after apt-get install libsuitesparse-dev)")
+    args = pinned_elastica(50)[:4] if case == "elastica" else cantilever(50, 2.0)[:4]
+    a, ra = solve(*args, settings_for("newton", linear_solver="superlu"))
+    b, rb = solve(*args, settings_for("newton", linear_solver="cholmod"))
+    assert ra.converged and rb.converged and ra.stable and rb.stable
+    np.testing.assert_allclose(b.position, a.position, rtol=0, atol=1e-9)
