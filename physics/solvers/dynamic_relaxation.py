@@ -23,7 +23,7 @@ from ..model import Model
 from ..state import Loads, Report, State, Supports
 from ..system import System
 from .common import Clock, DynamicRelaxationSettings
-from .explicit import guard_for, start
+from .explicit import finish, guard_for, start
 
 
 def fictitious_mass(system: System, x: np.ndarray, dt: float, mass_factor: float) -> np.ndarray:
@@ -88,15 +88,6 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             break
     else:
         it = settings.max_iter
-    if converged:
-        reason = f"converged: {prob.describe(res, settings.tol)} after {it} steps"
-    elif not diverged:
-        reason = (f"did not converge: residual {res:.2e} > tol {settings.tol:.0e} after {settings.max_iter} steps "
-                  f"(bending makes the problem stiff; use the newton solver or raise max_iter)")
-    if settings.observer is not None:
-        settings.observer(it, x, res)
-    report = Report(solver="dynamic_relaxation", converged=converged, reason=reason, iterations=it, residual=res,
-                    wall_s=clock.elapsed, diverged=diverged,
-                    history={"residual": np.asarray(res_hist), "kinetic_energy": np.asarray(ke_hist)},
-                    stable_dt=dt * float(np.sqrt(settings.mass_factor)))
-    return State(position=x, velocity=v), report
+    return finish("dynamic_relaxation", prob, settings, x, v, it, res, converged, diverged, reason, "steps",
+                  "bending makes the problem stiff; use the newton solver or raise max_iter", clock, res_hist, ke_hist,
+                  dt * float(np.sqrt(settings.mass_factor)))

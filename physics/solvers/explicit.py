@@ -11,6 +11,7 @@ from collections import deque
 
 import numpy as np
 
+from ..state import Report, State
 from ..system import System
 from .common import harmonic_spread, initial_position, prepare, strain_guard
 
@@ -67,3 +68,20 @@ def start(model, supports, loads, state, settings):
 def guard_for(system: System, x: np.ndarray) -> DivergenceGuard:
     span = float(np.ptp(x, axis=0).max()) or 1.0
     return DivergenceGuard(system, span, energy_scale(system, x))
+
+
+def finish(solver: str, prob, settings, x, v, it, res, converged, diverged, reason, steps, advice, clock,
+           res_hist, ke_hist, stable_dt):
+    """The State and Report of an explicit run (reason filled in when it converged or ran out of steps)."""
+    if converged:
+        reason = f"converged: {prob.describe(res, settings.tol)} after {it} {steps}"
+    elif not diverged:
+        reason = (f"did not converge: residual {res:.2e} > tol {settings.tol:.0e} after {settings.max_iter} "
+                  f"{steps} ({advice})")
+    if settings.observer is not None:
+        settings.observer(it, x, res)
+    report = Report(solver=solver, converged=converged, reason=reason, iterations=it, residual=res,
+                    wall_s=clock.elapsed, diverged=diverged,
+                    history={"residual": np.asarray(res_hist), "kinetic_energy": np.asarray(ke_hist)},
+                    stable_dt=stable_dt)
+    return State(position=x, velocity=v), report

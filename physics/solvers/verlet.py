@@ -16,7 +16,7 @@ import numpy as np
 from ..model import Model
 from ..state import Loads, Report, State, Supports
 from .common import Clock, VerletSettings, stable_time_step
-from .explicit import guard_for, start
+from .explicit import finish, guard_for, start
 
 
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
@@ -66,16 +66,6 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             break
     else:
         it = settings.max_iter
-    if converged:
-        reason = f"converged: {prob.describe(res, settings.tol)} after {it} steps of {dt:.3g} s"
-    elif not diverged:
-        reason = (f"did not converge: residual {res:.2e} > tol {settings.tol:.0e} after {settings.max_iter} steps "
-                  f"of {dt:.3g} s (damping {zeta:g}); use dynamic_relaxation or newton, or raise max_iter")
-    if settings.observer is not None:
-        settings.observer(it, x, res)
-    v = (x - x_prev) / dt
-    report = Report(solver="verlet", converged=converged, reason=reason, iterations=it, residual=res,
-                    wall_s=clock.elapsed, diverged=diverged,
-                    history={"residual": np.asarray(res_hist), "kinetic_energy": np.asarray(ke_hist)},
-                    stable_dt=dt_est)
-    return State(position=x, velocity=v), report
+    return finish("verlet", prob, settings, x, (x - x_prev) / dt, it, res, converged, diverged, reason,
+                  f"steps of {dt:.3g} s", f"damping {zeta:g}; use dynamic_relaxation or newton, or raise max_iter",
+                  clock, res_hist, ke_hist, dt_est)
