@@ -39,7 +39,6 @@ when it is the reference one.
 
 from __future__ import annotations
 
-import copy
 import ctypes
 import functools
 import os
@@ -60,23 +59,91 @@ try:  # optional
 except ImportError:  # pragma: no cover - depends on the machine
     _cholmod_cholesky = None
 
-_PYPARDISO: tuple | None = None  # (PyPardisoSolver, PyPardisoError), imported on first use
+# MKL's runtime library (mkl_rt), loaded on first use of PARDISO: small scenes, solved by SuperLU, never load it
+_MKL = None
+_MKL_LOCK = threading.Lock()
 
 
-def _pypardiso() -> tuple:
-    """pypardiso's solver class and error, imported when PARDISO is first needed: its import searches
-    the disk for MKL (0.8 s), which small scenes, solved by SuperLU, should not pay at start-up."""
-    global _PYPARDISO
-    if _PYPARDISO is None:
-        from pypardiso import PyPardisoSolver
-        from pypardiso.pardiso_wrapper import PyPardisoError
+class PardisoError(RuntimeError):
+    """PARDISO returned a non-zero error code (``value``)."""
 
-        _PYPARDISO = (PyPardisoSolver, PyPardisoError)
-    return _PYPARDISO
+    def __init__(self, value: int):
+        super().__init__(f"PARDISO error {value}")
+        self.value = value
+
+
+def _mkl_rt_path() -> str | None:
+    """The file of MKL's runtime library: ``PYPARDISO_MKL_RT``, else the file list of the installed ``mkl``
+    distribution (what the extra ``pardiso`` installs: a few ms), else the loader's search path.
+
+    pypardiso itself searches the whole of ``sys.prefix`` with a recursive glob when mkl_rt is not on the
+    loader path, twice (on import and for every solver it makes): about 2 s of a 1e5-node stage."""
+    path = os.environ.get("PYPARDISO_MKL_RT")
+    if path:
+        return path
+    try:
+        import importlib.metadata as md
+
+        files = md.files("mkl") or []
+    except Exception:  # not installed through pip, or unreadable metadata
+        files = []
+    found = sorted((str(f.locate()) for f in files if _MKL_RT_FILE.search(str(f))), key=len)
+    for path in found:
+        if os.path.exists(path):
+            return os.path.realpath(path)
+    from ctypes.util import find_library
+
+    return find_library("mkl_rt") or find_library("mkl_rt.2") or None
+
+
+_MKL_RT_FILE = re.compile(r"(^|/)(lib)?mkl_rt([.]\d+)*[.](so|dylib|dll)([.]\d+)*$")
+
+
+def _mkl():
+    """mkl_rt as a ctypes library with ``pardiso``'s argument types set (loaded once)."""
+    global _MKL
+    with _MKL_LOCK:
+        if _MKL is None:
+            path = _mkl_rt_path()
+            if path is None:  # leave the search to pypardiso (slow, but it knows more layouts)
+                import pypardiso
+
+                path = pypardiso.ps.libmkl._name
+            lib = ctypes.CDLL(path)
+            i32 = ctypes.POINTER(ctypes.c_int32)
+            lib.pardiso.argtypes = [ctypes.POINTER(ctypes.c_int64), i32, i32, i32, i32, i32, ctypes.c_void_p, i32, i32,
+                                    i32, i32, i32, i32, ctypes.c_void_p, ctypes.c_void_p, i32]
+            lib.pardiso.restype = None
+            _MKL = lib
+    return _MKL
+
+
+def pardiso_threads() -> int | None:
+    """The number of threads MKL (PARDISO) uses (``MKL_NUM_THREADS``; by default one per physical core), or
+    None when PARDISO is not installed."""
+    if not has_pardiso():
+        return None
+    try:
+        return int(_mkl().MKL_Get_Max_Threads())
+    except (OSError, AttributeError, ImportError):
+        return None
+
+
+def pardiso_version() -> str:
+    """MKL's version string ("" when unknown)."""
+    try:
+        buf = ctypes.create_string_buffer(256)
+        _mkl().MKL_Get_Version_String(buf, ctypes.c_int(len(buf)))
+    except (OSError, AttributeError, ImportError):
+        return ""
+    m = re.search(r"Version\s+([0-9][\w.]*)", buf.value.decode(errors="replace"))
+    return m.group(1) if m else buf.value.decode(errors="replace").strip()
+
 
 # CHOLMOD's symbolic analysis (ordering, elimination tree) depends only on the
-# pattern, which stays the same over the iterations and increments of a solve; keyed
-# by the SymmetricPattern itself (identity) or, for other matrices, by a hash of the pattern
+# pattern, which stays the same over the iterations and increments of a solve, and its factor's memory is
+# reused (_Cholmod); keyed by the SymmetricPattern itself (identity) or, for other matrices, by a hash of
+# the pattern
 _SYMBOLIC: dict = {}
 
 Solve = Callable[[np.ndarray], np.ndarray]
@@ -331,66 +398,60 @@ def known_pattern(A) -> SymmetricPattern | None:
     return p
 
 
-_PARDISO_TEMPLATE = None
-
-
-def _pardiso_solver():
-    """A fresh PyPardisoSolver. The first one finds and loads MKL (a directory search taking about a second
-    when mkl_rt is not on the loader path); later ones are copies with their own, empty handle."""
-    global _PARDISO_TEMPLATE
-    if _PARDISO_TEMPLATE is None:
-        _PARDISO_TEMPLATE = _pypardiso()[0](mtype=2)
-    s = copy.copy(_PARDISO_TEMPLATE)
-    s.pt = np.zeros_like(_PARDISO_TEMPLATE.pt)
-    s.iparm = np.zeros_like(_PARDISO_TEMPLATE.iparm)
-    s.perm = np.zeros(0, dtype=np.int32)
-    s.set_matrix_type(2)  # real symmetric positive definite
-    return s
-
-
 class _Pardiso:
     """One PARDISO handle per pattern (upper triangle, CSR): phase 11 once, 22 per matrix, 33 per solve.
+
+    Real symmetric positive definite mode (mtype 2), sequential METIS nested dissection (iparm[1] = 2:
+    the same ordering every run), zero-based index arrays (iparm[34] = 1: no converted copies) and no
+    iterative refinement (iparm[7] = 0). MKL's defaults refine every solve twice, which made a solve of
+    the 1e5-node gridshell's 295,788 unknowns 0.18-0.20 s instead of 0.07 s; a positive definite
+    Cholesky factor has no perturbed pivots to repair, and Newton corrects what a solve leaves over in its
+    next iteration (its convergence test is on the true residual).
 
     The handle holds one numeric factor; a solver whose matrix is no longer the
     one factored refactors it first, so every returned solver stays valid.
     """
 
+    MTYPE = 2
+
     def __init__(self, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray):
         self.lock = threading.Lock()
         self.n = indptr.size - 1
-        self.s = _pardiso_solver()
-        self.s.set_iparm(2, 2)  # METIS nested dissection
-        self.s.set_statistical_info_off()
-        # 1-based index arrays, made once (pypardiso would convert them on every call)
-        self.ia = np.ascontiguousarray(indptr, dtype=np.int32) + 1
-        self.ja = np.ascontiguousarray(indices, dtype=np.int32) + 1
+        self.lib = _mkl()
+        self.pt = np.zeros(64, dtype=np.int64)
+        self.iparm = np.zeros(64, dtype=np.int32)
+        self.iparm[0] = 1  # the values below, not MKL's defaults
+        self.iparm[1] = 2  # METIS nested dissection (sequential: deterministic)
+        self.iparm[7] = 0  # no iterative refinement
+        self.iparm[9] = 8  # pivot perturbation 1e-8 (MKL's default for symmetric matrices; unused in mode 2)
+        self.iparm[34] = 1  # zero-based indexing
+        self.ia = np.ascontiguousarray(indptr, dtype=np.int32)
+        self.ja = np.ascontiguousarray(indices, dtype=np.int32)
+        self.perm = np.zeros(0, dtype=np.int32)
         self.current = None
         self._call(11, data, np.zeros(self.n))
 
     def _call(self, phase: int, data: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """One pardiso call (as PyPardisoSolver._call_pardiso, with the prepared index arrays)."""
-        s = self.s
         data = np.ascontiguousarray(data, dtype=np.float64)
         b = np.asfortranarray(b, dtype=np.float64)
         x = np.zeros_like(b)
         error = ctypes.c_int32(0)
         i32 = ctypes.POINTER(ctypes.c_int32)
-        f64 = ctypes.POINTER(ctypes.c_double)
-        s._mkl_pardiso(s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])), ctypes.byref(ctypes.c_int32(1)),
-                       ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(s.mtype)),
-                       ctypes.byref(ctypes.c_int32(phase)), ctypes.byref(ctypes.c_int32(self.n)),
-                       data.ctypes.data_as(f64), self.ia.ctypes.data_as(i32), self.ja.ctypes.data_as(i32),
-                       s.perm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])),
-                       s.iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(s.msglvl)),
-                       b.ctypes.data_as(f64), x.ctypes.data_as(f64), ctypes.byref(error))
+        one = ctypes.c_int32(1)
+        self.lib.pardiso(self.pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), ctypes.byref(one), ctypes.byref(one),
+                         ctypes.byref(ctypes.c_int32(self.MTYPE)), ctypes.byref(ctypes.c_int32(phase)),
+                         ctypes.byref(ctypes.c_int32(self.n)), data.ctypes.data, self.ia.ctypes.data_as(i32),
+                         self.ja.ctypes.data_as(i32), self.perm.ctypes.data_as(i32),
+                         ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])), self.iparm.ctypes.data_as(i32),
+                         ctypes.byref(ctypes.c_int32(0)), b.ctypes.data, x.ctypes.data, ctypes.byref(error))
         if error.value != 0:
-            raise _pypardiso()[1](error.value)
+            raise PardisoError(error.value)
         return np.ascontiguousarray(x)
 
     def factor(self, data: np.ndarray) -> bool:
         try:
             self._call(22, data, np.zeros(self.n))
-        except _pypardiso()[1] as e:
+        except PardisoError as e:
             self.current = None
             if e.value == -4:  # zero or negative pivot: not positive definite
                 return False
@@ -407,10 +468,49 @@ class _Pardiso:
         return solve
 
     def __del__(self):
-        try:
-            self.s.free_memory(everything=True)
+        try:  # phase -1: release all memory of this handle
+            self._call(-1, np.zeros(0), np.zeros(self.n))
         except Exception:  # pragma: no cover - interpreter shutdown
             pass
+
+
+class _Cholmod:
+    """One CHOLMOD factor per pattern: the symbolic analysis once, every numeric factorisation in place.
+
+    CHOLMOD's supernodal factor of the 1e5-node gridshell's Hessian holds 81 million values (650 MB); a
+    new factor object per Newton iteration is 650 MB of new memory to map and touch each time (about 1 s
+    of the 3.5-4.7 s a factorisation took on this machine), refactoring the one factor in place
+    (``Factor.cholesky_inplace``) reuses it. As for PARDISO, the factor holds one matrix at a time: a
+    solver whose matrix is no longer the one factored refactors it first, so every returned solver stays
+    valid.
+    """
+
+    def __init__(self, A: sp.csc_matrix):
+        self.lock = threading.Lock()
+        self.symbolic = _cholmod_analyze(A, mode="supernodal")
+        self.numeric = None  # a Factor with numeric values, refactored in place
+        self.current = None
+
+    def factor(self, A: sp.csc_matrix) -> bool:
+        """Factor A (supernodal L L^T); False when it is not positive definite."""
+        self.current = None
+        try:
+            if self.numeric is None:
+                self.numeric = self.symbolic.cholesky(A)
+            else:
+                self.numeric.cholesky_inplace(A)
+        except (CholmodNotPositiveDefiniteError, CholmodError):
+            return False
+        self.current = A
+        return True
+
+    def solver(self, A: sp.csc_matrix) -> Solve:
+        def solve(b: np.ndarray) -> np.ndarray:
+            with self.lock:
+                if self.current is not A and not self.factor(A):  # pragma: no cover - was definite
+                    raise RuntimeError("CHOLMOD: refactorisation failed")
+                return self.numeric(b)
+        return solve
 
 
 _PARDISO: dict = {}
@@ -466,15 +566,15 @@ def factor_pd(A: sp.spmatrix, backend: str = "auto") -> Solve | None:
             A = sp.csc_matrix(A)
             A.sort_indices()
             key = (A.shape[0], A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
-        try:  # supernodal L L^T: refuses a matrix that is not positive definite
-            symbolic = _SYMBOLIC.get(key)
-            if symbolic is None:
-                if len(_SYMBOLIC) > 8:
-                    _SYMBOLIC.clear()
-                symbolic = _SYMBOLIC[key] = _cholmod_analyze(A, mode="supernodal")
-            return symbolic.cholesky(A)
-        except (CholmodNotPositiveDefiniteError, CholmodError):
-            return None
+        h = _SYMBOLIC.get(key)
+        if h is None:
+            if len(_SYMBOLIC) > 8:
+                _SYMBOLIC.clear()
+            h = _SYMBOLIC[key] = _Cholmod(A)
+        with h.lock:
+            if not h.factor(A):
+                return None
+        return h.solver(A)
     try:
         lu = splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                   options={"SymmetricMode": True})
