@@ -366,6 +366,7 @@ class System:
         self._linear_hessian: dict[int, np.ndarray] = {}
         self._assemblies: "weakref.WeakKeyDictionary[_Pattern, _Assembly]" = weakref.WeakKeyDictionary()
         self._last_pattern: tuple | None = None
+        self._hessian_out: np.ndarray | None = None
 
     # ------------------------------------------------------------- evaluation
     def energy(self, x: np.ndarray) -> float:
@@ -529,7 +530,12 @@ class System:
         if g == len(self.terms):
             return self.framed.element_hessian(x, gauss_newton=geometric == "none").ravel()
         t = self.terms[g]
-        return t.element_hessian(x, geometric).ravel() if t is self.axial else t.element_hessian(x).ravel()
+        if t is not self.axial:
+            return t.element_hessian(x).ravel()
+        out = self._hessian_out  # the bars' (e, 6, 6) blocks, consumed by the scatter at once: one buffer
+        if out is None or out.shape[0] != t.nodes.shape[0]:
+            out = self._hessian_out = np.empty((t.nodes.shape[0], 6, 6))
+        return t.element_hessian(x, geometric, out=out).ravel()
 
     def _element_hessian_values(self, x: np.ndarray, geometric: str = "exact") -> np.ndarray:
         """All element Hessian entries, in the order of ``_element_dofs`` (a reference for ``hessian``)."""

@@ -261,7 +261,7 @@ def _clamps_hold(system: System, x: np.ndarray) -> bool:
     return True
 
 
-def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: NewtonSettings) -> list[System]:
+def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: NewtonSettings):
     """Copies of the system with soft bars, for axial-stiffness continuation.
 
     The trouble of Newton's method with nearly inextensible rods is the ratio
@@ -283,11 +283,28 @@ def _softened_systems(model: Model, supports: Supports, loads: Loads, settings: 
             return []
         r = float(np.median(model.bar_EA[model.bar_active])) / load
     levels = [10.0 ** k for k in (1, 3)]
-    out = []
-    for target in levels:
-        if 2 * target < r:
-            out.append(System(replace(model, bar_EA=model.bar_EA * (target / r)), supports, loads))
-    return out
+    return _LazySystems([(target / r) for target in levels if 2 * target < r], model, supports, loads)
+
+
+class _LazySystems:
+    """The softened systems, built when first iterated: most solves converge without them, and building
+    two Systems per solve was a tenth of a small scene's solve time. True when there is any level."""
+
+    def __init__(self, factors: list[float], model: Model, supports: Supports, loads: Loads):
+        self._factors, self._args = factors, (model, supports, loads)
+        self._built: list[System] | None = None
+
+    def __bool__(self) -> bool:
+        return bool(self._factors)
+
+    def __len__(self) -> int:
+        return len(self._factors)
+
+    def __iter__(self):
+        if self._built is None:
+            model, supports, loads = self._args
+            self._built = [System(replace(model, bar_EA=model.bar_EA * f), supports, loads) for f in self._factors]
+        return iter(self._built)
 
 
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,

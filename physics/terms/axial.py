@@ -90,8 +90,8 @@ class Axial:
         f = (N / L)[:, None] * d  # pulls node a towards b in tension
         return np.stack([f, -f], axis=1)
 
-    def element_hessian(self, x: np.ndarray, geometric: str = "exact") -> np.ndarray:
-        """(e, 6, 6) Hessian blocks.
+    def element_hessian(self, x: np.ndarray, geometric: str = "exact", out: np.ndarray | None = None) -> np.ndarray:
+        """(e, 6, 6) Hessian blocks (written into ``out`` when given).
 
         geometric: "exact" (the true Hessian), "tension" (the geometric part
         only where N > 0), or "none" (material stiffness only: the
@@ -113,4 +113,4 @@ class Axial:
         elif geometric != "exact":
             raise ValueError(f"unknown geometric stiffness mode {geometric!r}")
         g = (N / L)[:, None, None]
-        return blocks(k[:, None, None] * ee + g * (np.eye(3)[None] - ee))
+        return blocks(k[:, None, None] * ee + g * (np.eye(3)[None] - ee), out)
