@@ -101,12 +101,17 @@ METADATA = ["linear_solver", "blas", "threads"]
 def run_metadata(unknowns: int = 0, linear_solver: str = "auto") -> dict:
     """The linear solver Newton uses for ``unknowns`` unknowns, the BLAS it runs on and its thread count.
 
+    PARDISO runs on MKL (its version and thread count, ``MKL_NUM_THREADS``);
     CHOLMOD runs on the BLAS of ``physics.linalg.blas_info()`` (its thread
     count); SuperLU is sequential and calls the BLAS numpy was built with.
     """
     from physics import linalg
 
     solver = linalg.resolve_backend(linear_solver, unknowns)
+    if solver == "pardiso":  # PARDISO runs on MKL's own kernels and threads, not on the system BLAS
+        threads = linalg.pardiso_threads()
+        return {"linear_solver": solver, "blas": f"mkl {linalg.pardiso_version()}".strip(),
+                "threads": threads if threads is not None else ""}
     if solver == "cholmod":
         info = linalg.blas_info()
         return {"linear_solver": solver, "blas": f"{info['name']} {info['version']}".strip(),

@@ -16,9 +16,9 @@ Measured for each size (medians of repeats in this process):
   per-element parameters); the ratio of the two is reported;
 - one Newton step: Hessian assembly, sparse factorisation and a solve with
   the linear solver Newton's "auto" picks at that size (SuperLU up to 2e4
-  unknowns, CHOLMOD above when installed: ``physics.linalg``), called the
-  way Newton calls it (``factor_pd``; CHOLMOD's symbolic analysis, done once
-  per pattern, is its own row);
+  unknowns, above PARDISO when installed, else CHOLMOD: ``physics.linalg``),
+  called the way Newton calls it (``factor_pd``; the symbolic analysis of
+  PARDISO or CHOLMOD, done once per pattern, is its own row);
 - time and iterations to convergence of each solver (the explicit ones only
   at small sizes, with a step budget); for Newton also where that time went
   (Hessian assemblies, of which the pattern's one build (the cache of
@@ -38,7 +38,11 @@ Run::
     python benchmarks/scaling.py --max-nodes 1000000 # 1e6 nodes (long; needs several GB)
 
 Writes ``scaling.csv`` (one row per size and measured quantity) and
-``scaling.png`` into ``--out``.
+``scaling.png`` into ``--out``. The stage to convergence is solved
+``--converge-repeats`` times (default 3, each with a fresh pattern and
+symbolic analysis, as a fresh run has) and the median reported, with the
+range in its detail; ``--linear-solver cholmod`` measures CHOLMOD where
+PARDISO is installed.
 """
 
 from __future__ import annotations
@@ -103,9 +107,13 @@ def touched_bytes(system: System, x: np.ndarray) -> int:
     return int(total)
 
 
+LINEAR_SOLVER = "auto"
+"""Newton's linear solver in every measurement (``--linear-solver``)."""
+
+
 def factor(A):
-    """The factorisation Newton uses for A (``linalg.factor_pd`` with the "auto" backend)."""
-    return linalg.factor_pd(A, "auto")
+    """The factorisation Newton uses for A (``linalg.factor_pd`` with ``LINEAR_SOLVER``)."""
+    return linalg.factor_pd(A, LINEAR_SOLVER)
 
 
 class _Breakdown:
@@ -163,7 +171,8 @@ class _Breakdown:
         return False
 
 
-def measure_size(k: int, explicit: bool, explicit_steps: int, converge: bool, repeats: int) -> list[dict]:
+def measure_size(k: int, explicit: bool, explicit_steps: int, converge: bool, repeats: int,
+                 converge_repeats: int = 3) -> list[dict]:
     m, supports, loads, t_build = gridshell(k)
     n = m.node_count
     rows = [dict(nodes=n, quantity="build", solver="", wall_s=t_build, repeats=1,
@@ -197,24 +206,25 @@ def measure_size(k: int, explicit: bool, explicit_steps: int, converge: bool, re
     t_h, H, c = median_time(lambda: system.hessian(x, prob.dof_index), nrep)
     rows.append(dict(nodes=n, quantity="hessian_assembly", solver="newton", wall_s=t_h, repeats=c,
                      per_node_ns=1e9 * t_h / n, detail=f"{H.shape[0]} dofs, {H.nnz} nonzeros"))
-    meta = run_metadata(H.shape[0])
+    meta = run_metadata(H.shape[0], LINEAR_SOLVER)
     solver = meta["linear_solver"]
-    _, mu, _ = _newton._shifted_factor(H, 0.0, "auto")  # Newton's shift making H positive definite (untimed)
+    _, mu, _ = _newton._shifted_factor(H, 0.0, LINEAR_SOLVER)  # Newton's shift making H positive definite (untimed)
     if mu:
         D = np.abs(H.diagonal())
         D[D == 0] = D.max()
         H = (H + sp.diags(mu * D)).tocsr()
     linalg._SYMBOLIC.clear()
+    linalg._PARDISO.clear()
     t0 = time.perf_counter()
-    lu = factor(H)  # CHOLMOD: symbolic analysis (once per pattern) + numeric factorisation
+    lu = factor(H)  # CHOLMOD / PARDISO: symbolic analysis (once per pattern) + numeric factorisation
     t_first = time.perf_counter() - t0
     t_lu, lu, c = median_time(lambda: factor(H), nrep)
-    if solver == "cholmod":
+    if solver in ("cholmod", "pardiso"):
         rows.append(dict(nodes=n, quantity="symbolic_analysis", solver="newton", wall_s=max(t_first - t_lu, 0.0),
                          repeats=1, per_node_ns=1e9 * max(t_first - t_lu, 0.0) / n,
-                         detail="CHOLMOD ordering and elimination tree, once per Hessian pattern"))
+                         detail=f"{solver}: ordering (METIS) and symbolic factorisation, once per Hessian pattern"))
     rows.append(dict(nodes=n, quantity="factorisation", solver="newton", wall_s=t_lu, repeats=c,
-                     per_node_ns=1e9 * t_lu / n, detail=f"{solver} (linalg.factor_pd, auto); shift {mu:.3g}"))
+                     per_node_ns=1e9 * t_lu / n, detail=f"{solver} (linalg.factor_pd, {LINEAR_SOLVER}); shift {mu:.3g}"))
     r = system.forces(x)[0].reshape(-1)[prob.free_flat]
     t_s, _, c = median_time(lambda: lu(r), nrep)
     rows.append(dict(nodes=n, quantity="triangular_solve", solver="newton", wall_s=t_s, repeats=c,
@@ -227,24 +237,32 @@ def measure_size(k: int, explicit: bool, explicit_steps: int, converge: bool, re
     if converge:
         methods = ["newton"] + (["dynamic_relaxation", "verlet"] if explicit else [])
         for method in methods:
-            s = settings_for(method) if method == "newton" else settings_for(method, max_iter=explicit_steps)
-            linalg._SYMBOLIC.clear()
-            _system._PATTERN_CACHE.pop(m, None)  # the stage builds its pattern, as a run does
-            with _Breakdown() as bd:
-                t0 = time.perf_counter()
-                state, rep = solve(m, supports, loads, None, s, method=method)
-                wall = time.perf_counter() - t0
+            s = (settings_for(method, linear_solver=LINEAR_SOLVER) if method == "newton"
+                 else settings_for(method, max_iter=explicit_steps))
+            runs = []
+            for _ in range(converge_repeats if method == "newton" else 1):
+                linalg._SYMBOLIC.clear()
+                linalg._PARDISO.clear()
+                _system._PATTERN_CACHE.pop(m, None)  # the stage builds its pattern and analysis, as a run does
+                with _Breakdown() as bd:
+                    t0 = time.perf_counter()
+                    state, rep = solve(m, supports, loads, None, s, method=method)
+                    wall = time.perf_counter() - t0
+                runs.append((wall, bd, state, rep))
+            runs.sort(key=lambda r: r[0])
+            wall, bd, state, rep = runs[len(runs) // 2]  # the median run (its own breakdown)
+            spread = f"; {len(runs)} runs {runs[0][0]:.3g}-{runs[-1][0]:.3g} s, median" if len(runs) > 1 else ""
             sag = float(-state.position[:, 2].min())
             rows.append(dict(nodes=n, quantity="converge", solver=method, wall_s=wall, iterations=rep.iterations,
-                             converged=rep.converged, repeats=1, per_node_ns=1e9 * wall / n,
-                             detail=f"sag {sag:.4g} m; {rep.reason.split(';')[0][:110]}"))
+                             converged=rep.converged, repeats=len(runs), per_node_ns=1e9 * wall / n,
+                             detail=f"sag {sag:.4g} m; {rep.reason.split(';')[0][:110]}{spread}"))
             if method == "newton":
                 for key, what in [("hessian", "Hessian assemblies"),
                                   ("factorisation", f"factorisations ({solver}, symbolic analysis included)"),
                                   ("solve", "solves")]:
                     rows.append(dict(nodes=n, quantity=f"converge_{key}", solver=method, wall_s=bd.t[key],
                                      iterations=bd.n[key], repeats=1, per_node_ns=1e9 * bd.t[key] / n,
-                                     detail=f"{bd.n[key]} {what} in the stage"))
+                                     detail=f"{bd.n[key]} {what} in the median stage"))
                 rows.append(dict(nodes=n, quantity="converge_pattern", solver=method, wall_s=bd.pattern_t, repeats=1,
                                  per_node_ns=1e9 * bd.pattern_t / n,
                                  detail="of the assemblies: pattern look-ups and its one build "
@@ -305,7 +323,13 @@ def main(argv=None) -> int:
     ap.add_argument("--explicit-max-nodes", type=float, default=None, help="default 1e3, quick 1e2")
     ap.add_argument("--explicit-steps", type=int, default=None, help="step budget (default 20000, quick 5000)")
     ap.add_argument("--no-converge", action="store_true", help="only per-evaluation timings")
+    ap.add_argument("--converge-repeats", type=int, default=3,
+                    help="Newton stages to convergence per size (the median is reported; default 3)")
+    ap.add_argument("--linear-solver", default="auto", choices=list(linalg.BACKENDS),
+                    help="Newton's linear solver (default auto: PARDISO, else CHOLMOD above 2e4 unknowns)")
     args = ap.parse_args(argv)
+    global LINEAR_SOLVER
+    LINEAR_SOLVER = args.linear_solver
     max_nodes = args.max_nodes or (1e4 if args.quick else 1e5)
     explicit_max = args.explicit_max_nodes or (1e2 if args.quick else 1.1e3)
     steps = args.explicit_steps or (5000 if args.quick else 20000)
@@ -320,7 +344,7 @@ def main(argv=None) -> int:
     for k in GRID:
         if k * k > max_nodes * 1.001:
             break
-        new = measure_size(k, k * k <= explicit_max, steps, not args.no_converge, repeats)
+        new = measure_size(k, k * k <= explicit_max, steps, not args.no_converge, repeats, args.converge_repeats)
         rows += new
         f = next(r for r in new if r["quantity"] == "forces")
         c = next(r for r in new if r["quantity"] == "copy_bound")
