@@ -496,9 +496,12 @@ class Join(Action):
         bars = np.zeros(0, np.int64)
         joints = np.zeros(0, np.int64)
         if self.type == "rigid":
-            model, bars = _rigid_bars(model, ctx.position, a, b)
+            framed = np.zeros(a.size, bool)
             if model.framed:
-                model, joints = _frame_joints(model, ctx.position, ctx.directors, a, b)
+                model, joints, framed = _frame_joints(model, ctx.position, ctx.directors, a, b)
+            # a frame joint locks the relative rotation of two framed rods (both bending axes and twist);
+            # bracing bars are for the rest
+            model, bars = _rigid_bars(model, ctx.position, a[~framed], b[~framed])
         return replace(ctx, model=model).with_entity(self.name, Entity("join", bars=bars, links=links,
                                                                        joints=joints))
 
@@ -532,10 +535,10 @@ def _frame_joints(model: Model, x: np.ndarray, directors: np.ndarray, a: np.ndar
             best = np.where(better, cos, best)
             far_a = model.edge_nodes[np.maximum(ea, 0), ca]
             far_b = model.edge_nodes[np.maximum(eb, 0), cb]
-            pick[better] = np.column_stack([ea, sa, far_a, eb, sb, far_b])[better]
+            pick[better] = np.column_stack([ea, np.full(a.size, sa), far_a, eb, np.full(a.size, sb), far_b])[better]
     keep = np.isfinite(best)
     if not keep.any():
-        return model, np.zeros(0, np.int64)
+        return model, np.zeros(0, np.int64), keep
     if np.any(best[keep] < -0.9):
         raise FieldError("type", "a rigid frame joint turns by more than about 155 degrees between its two "
                                  "segments; join the strips where they meet at a smaller angle")
@@ -553,7 +556,9 @@ def _frame_joints(model: Model, x: np.ndarray, directors: np.ndarray, a: np.ndar
                        np.column_stack([sa * L[ea], sb * L[eb]]), l_bar, stiff[:, :2], stiff[:, 2],
                        np.zeros((a.size, 3)), middle2=nodes[:, 2])
     rest = probe.strains(X)
-    return model.with_frame_joints(nodes, np.column_stack([ea, eb]), np.column_stack([sa, sb]), stiff, rest, l_bar)
+    model, joints = model.with_frame_joints(nodes, np.column_stack([ea, eb]), np.column_stack([sa, sb]), stiff, rest,
+                                            l_bar)
+    return model, joints, keep
 
 
 def _node_rod(model: Model) -> np.ndarray:

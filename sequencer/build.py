@@ -259,7 +259,7 @@ def _copies(rod: RodSpec) -> list[tuple[str, np.ndarray | None, np.ndarray]]:
         c = np.asarray(p.centre, float)
         out = []
         for k in range(p.count):
-            R = rotation_matrix(p.axis, k * step)
+            R = rotation_matrix(p.axis, p.start + k * step)
             out.append((f"{rod.name}_{k}", R, c - R @ c))
         return out
     return [(rod.name, None, np.zeros(3))]

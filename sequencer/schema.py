@@ -142,6 +142,8 @@ class PolarArray(Strict):
     centre: Vec3 = (0.0, 0.0, 0.0)
     angle: Finite = 360.0
     """Total sweep [deg]: copies at angle*k/count for a full turn (360), else angle*k/(count-1)."""
+    start: Finite = 0.0
+    """Turn of the first copy [deg] (a second family of strips between the first: half the step)."""
 
 
 class RodSpec(Strict):

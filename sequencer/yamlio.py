@@ -121,13 +121,23 @@ class LineLoader(yaml.SafeLoader):
     def _walk(self, node, path: Path_, lines: dict) -> Any:
         self._count(node)
         if isinstance(node, yaml.MappingNode):
-            self.flatten_mapping(node)  # merge keys (<<: *anchor)
+            own = sum(1 for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge")
+            self.flatten_mapping(node)  # merge keys (<<: *anchor): the merged pairs first, then the mapping's own
+            merged = len(node.value) - own
             out: dict = {}
-            for key_node, value_node in node.value:
+            inherited: set = set()
+            for k, (key_node, value_node) in enumerate(node.value):
                 key = self.construct_object(key_node, deep=True)
                 if isinstance(key, (list, dict)):
                     raise yaml.constructor.ConstructorError(None, None, "a mapping key must be a scalar",
                                                             key_node.start_mark)
+                if k < merged:
+                    if key in out:  # several merged mappings: the first one given wins, as in YAML's merge
+                        continue
+                    inherited.add(key)
+                elif key in inherited:  # the mapping's own key overrides the merged one
+                    inherited.discard(key)
+                    del out[key]
                 if key in out:
                     raise yaml.constructor.ConstructorError(
                         None, None, f"duplicate key {key!r} (first given on line {lines[path + (key,)]})",

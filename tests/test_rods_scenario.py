@@ -202,3 +202,27 @@ def test_a_rigid_join_of_framed_strips_carries_torque_and_a_pin_does_not(tmp_pat
         assert np.abs(-torque / (GJ * phi / (L - 0.9 * l)) - 1).max() < 1e-6
     else:
         assert np.abs(torque).max() < 1e-9 * GJ * phi / L
+
+
+def test_one_rigid_join_splices_many_framed_strips_with_frame_joints_only(tmp_path):
+    """A join of many pairs at once (a ring's splices): every pair gets a frame joint and carries the same
+    torque as a single splice; no bracing bars are added between framed rods (the frame joint already
+    locks both bending axes and the twist)."""
+    text = SPLICE.replace("TYPE", "rigid")
+    for rod in ("left", "right"):
+        text = text.replace(f"{{name: {rod}, material", f"{{name: {rod}, array: {{count: 3, step: [0, 0.1, 0]}}, material")
+    text = (text.replace("a: left.end, b: right.start", "a: left_*.end, b: right_*.start")
+                .replace("nodes: [left.start, right.end]", "nodes: [left_*.start, right_*.end]")
+                .replace("nodes: right.end, turn", "nodes: right_*.end, turn"))
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    r = run(load_scenario(p), tmp_path / "s.h5")
+    assert r.ok, r.message
+    from physics import Section
+
+    GJ = 4e9 * Section.rectangle(0.02, 0.004).J
+    phi, L, l = np.radians(30.0), 1.0, 1.0 / 40
+    torque = r.stages[1].hinge_moment[:, 2]
+    assert torque.size == 6 * 19 and np.abs(-torque / (GJ * phi / (L - 0.9 * l)) - 1).max() < 1e-6
+    with h5py.File(tmp_path / "s.h5", "r") as f:  # the rods' 120 segments and nothing else
+        assert f["stages/01_twist/final/axial_force"].shape == (120,)

@@ -226,3 +226,22 @@ stages:""")
     u0, v0 = m.rod_node_list[names.index("g_u0")], m.rod_node_list[names.index("g_v0")]
     assert u0[0] == v0[0] and len(u0) == 3 and len(v0) == 5
     assert len(np.intersect1d(m.rod_node_list[names.index("g_u1")], v0)) == 1
+
+
+def test_polar_start_turns_the_first_copy_and_merge_keys_are_overridden(tmp_path):
+    """A second family of strips between the first (polar ``start``), written with a YAML merge key whose
+    own keys override the merged ones; a key given twice by the mapping itself is still refused."""
+    import numpy as np
+
+    text = BASE.replace("stages:", """\
+    - &spoke {name: a, material: ply, section: strip, line: {start: [1, 0, 0], end: [2, 0, 0]}, segments: 2,
+              polar: {count: 4}}
+    - {<<: *spoke, name: b, polar: {count: 4, start: 45}}
+stages:""").replace("nodes: [strip.start, strip.end]", "nodes: all")
+    m = load(text, tmp_path).compiled.model
+    ends = {n: m.node_position0[m.rod_node_list[m.rod_names.index(n)][-1]] for n in ("a_0", "a_1", "b_0", "b_3")}
+    assert np.allclose(ends["a_0"], [2, 0, 0]) and np.allclose(ends["a_1"], [0, 2, 0])
+    assert np.allclose(ends["b_0"], [2 ** 0.5, 2 ** 0.5, 0]) and np.allclose(ends["b_3"], [2 ** 0.5, -(2 ** 0.5), 0])
+    assert len(m.rod_node_list[m.rod_names.index("b_2")]) == 3  # segments: 2, merged from the anchor
+    issue, msg = refused(text.replace("{<<: *spoke, name: b,", "{<<: *spoke, name: b, name: c,"), tmp_path)
+    assert "duplicate key 'name'" in msg, msg
