@@ -43,6 +43,12 @@ Axes = Annotated[str, Field(pattern=r"^[xyz]{1,3}$"), AfterValidator(_unique_axe
 RIGID_JOIN_FACTOR = 10.0
 """EA of the bars that lock a rigid join, as a multiple of the stiffest rod segment at the joined nodes."""
 
+FRAME_JOINT_FACTOR = 1.0
+"""Rigidities of a frame joint (two framed rods joined rigidly) as a multiple of the stiffer rod's: 1 makes
+a splice exactly the continuous strip (a hinge like the rod's own over the same Voronoi length); at an
+angle the joint converges to a rigid node as the rods are refined. (A factor 10 made each splice a rigid
+stretch of 0.9 segment: a first-order error, 6 % in the pavilion's utilisation at 8 segments per piece.)"""
+
 
 @dataclass(frozen=True)
 class Entity:
@@ -442,10 +448,11 @@ class Join(Action):
     ``nodes`` plus ``within``: every pair of selected nodes on different rods
     closer than ``within`` [m] (as built) is joined. ``type: rigid`` adds
     stiff bars between the neighbours of the joined nodes, locking their
-    relative rotation. Where both rods carry a material frame, a rigid joint also holds
+    relative rotation. Where both rods carry a material frame, a rigid joint instead holds
     their frames together: a hinge across the two joined nodes with the bending and twist
-    rigidities of the stiffer rod times RIGID_JOIN_FACTOR, stress-free in the shape it is made
-    in (segments spliced end to end, or two strips screwed together where they cross).
+    rigidities of the stiffer rod (FRAME_JOINT_FACTOR), stress-free in the shape it is made
+    in (segments spliced end to end, exactly one continuous strip, or two strips screwed
+    together where they cross).
 
     ```yaml
     - action: join
@@ -548,7 +555,7 @@ def _frame_joints(model: Model, x: np.ndarray, directors: np.ndarray, a: np.ndar
     nodes = np.column_stack([far_a, a, b, far_b])
     L = model.edge_rest_length
     l_bar = 0.5 * (L[ea] + L[eb])
-    stiff = RIGID_JOIN_FACTOR * np.maximum(model.rod_stiffness[model.edge_rod[ea]],
+    stiff = FRAME_JOINT_FACTOR * np.maximum(model.rod_stiffness[model.edge_rod[ea]],
                                            model.rod_stiffness[model.edge_rod[eb]])
     from physics.terms.rods import FramedRods
 

@@ -22,6 +22,7 @@ from test_scenarios import PAVILION_FAST
 
 YAML = pathlib.Path(scenarios.__file__).parent / "pavilion.yaml"
 BOLTS = "      - {action: join, name: bolts, a: even_side, b: odd_side, type: pinned}\n"
+NO_SNAP = "      - {check: no_snap}\n"
 
 
 def _run(text: str, out: pathlib.Path) -> pathlib.Path:
@@ -38,8 +39,9 @@ def _run(text: str, out: pathlib.Path) -> pathlib.Path:
 def runs(tmp_path_factory):
     d = tmp_path_factory.mktemp("pavilion")
     text = YAML.read_text()
-    assert BOLTS in text
-    return {"coupled": _run(text, d / "coupled.h5"), "uncoupled": _run(text.replace(BOLTS, ""), d / "uncoupled.h5")}
+    assert BOLTS in text and NO_SNAP in text
+    unbolted = text.replace(BOLTS, "").replace(NO_SNAP, "")  # it does snap: that is what is measured
+    return {"coupled": _run(text, d / "coupled.h5"), "uncoupled": _run(unbolted, d / "uncoupled.h5")}
 
 
 def _read(h5):
@@ -47,7 +49,8 @@ def _read(h5):
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["model/rod_names"][()]]
         nodes = f["model/rod_nodes"][()]
         st = {k.split("_", 1)[1]: {"x": g["final/positions"][()], "R": g["final/reactions"][()],
-                                   "util": float(np.max(g["final/hinge_utilisation"][()]))}
+                                   "util": float(np.max(g["final/hinge_utilisation"][()])),
+                                   "snapped": bool(g.attrs.get("snapped", False))}
               for k, g in f["stages"].items()}
         mass = f["model/node_mass"][()]
         links = f["model/link_nodes"][()] if "model/link_nodes" in f else None
@@ -88,15 +91,17 @@ def test_every_bolt_closes_and_the_ring_stands_up(runs):
 
 
 def test_the_coupling_holds_the_ring(runs):
-    """The person on the crown (1 kN): the bolted ring deflects several times less than the same strips
-    clamped at their feet but not bolted together."""
-    defl = {}
+    """A 10 kg lamp (100 N) on one crown: the bolted ring carries it with a deflection of centimetres; the
+    same strips clamped at their feet but not bolted together pass a limit point and collapse."""
+    defl, snapped = {}, {}
     for k, h5 in runs.items():
         rods, st, _, _ = _read(h5)
         c = _crown(rods)
         defl[k] = float(np.linalg.norm(st["service-load"]["x"][c] - st["self-weight"]["x"][c]))
-    assert defl["coupled"] > 0
-    assert defl["uncoupled"] / defl["coupled"] > 3.0, defl
+        snapped[k] = st["service-load"]["snapped"]
+    assert 0.02 < defl["coupled"] < 0.2, defl  # [m]
+    assert not snapped["coupled"] and snapped["uncoupled"], snapped
+    assert defl["uncoupled"] / defl["coupled"] > 10.0, defl
 
 
 def test_damp_halves_the_prestress_and_the_ring_sags(runs):

@@ -187,8 +187,8 @@ stages:
 
 @pytest.mark.parametrize("kind", ["rigid", "pinned"])
 def test_a_rigid_join_of_framed_strips_carries_torque_and_a_pin_does_not(tmp_path, kind):
-    """Two strips spliced end to end: rigidly, the splice carries the torque G J phi / (L - 0.9 l) (its hinge
-    is 10x stiffer than the strip over one segment l); pinned, the halves turn freely at the splice."""
+    """Two strips spliced end to end: rigidly, the splice is the continuous strip and carries the torque
+    G J phi / L; pinned, the halves turn freely at the splice."""
     p = tmp_path / "s.yaml"
     p.write_text(SPLICE.replace("TYPE", kind))
     r = run(load_scenario(p), tmp_path / "s.h5")
@@ -196,10 +196,10 @@ def test_a_rigid_join_of_framed_strips_carries_torque_and_a_pin_does_not(tmp_pat
     from physics import Section
 
     GJ = 4e9 * Section.rectangle(0.02, 0.004).J
-    phi, L, l = np.radians(30.0), 1.0, 1.0 / 40
+    phi, L = np.radians(30.0), 1.0
     torque = r.stages[1].hinge_moment[:, 2]
     if kind == "rigid":
-        assert np.abs(-torque / (GJ * phi / (L - 0.9 * l)) - 1).max() < 1e-6
+        assert np.abs(-torque / (GJ * phi / L) - 1).max() < 1e-6
     else:
         assert np.abs(torque).max() < 1e-9 * GJ * phi / L
 
@@ -221,8 +221,8 @@ def test_one_rigid_join_splices_many_framed_strips_with_frame_joints_only(tmp_pa
     from physics import Section
 
     GJ = 4e9 * Section.rectangle(0.02, 0.004).J
-    phi, L, l = np.radians(30.0), 1.0, 1.0 / 40
+    phi, L = np.radians(30.0), 1.0
     torque = r.stages[1].hinge_moment[:, 2]
-    assert torque.size == 6 * 19 and np.abs(-torque / (GJ * phi / (L - 0.9 * l)) - 1).max() < 1e-6
+    assert torque.size == 6 * 19 and np.abs(-torque / (GJ * phi / L) - 1).max() < 1e-6
     with h5py.File(tmp_path / "s.h5", "r") as f:  # the rods' 120 segments and nothing else
         assert f["stages/01_twist/final/axial_force"].shape == (120,)

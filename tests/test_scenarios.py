@@ -38,8 +38,7 @@ UPDATE = os.environ.get("BENDFORM_UPDATE_GOLDENS") == "1"
 
 # scenario file -> --set overrides for a fast test run: the pavilion as built at 4 instead of 8
 # segments per strip segment (20 per strip; the bundled file's 40 are what the README reports)
-# (the coarse model's peak utilisation after coupling reads 1.005 against 0.96 at 8: its check gets 1.05)
-PAVILION_FAST = [f"geometry.rods.{k}.segments=4" for k in range(10)] + ["stages.3.expect.1.max=1.05"]
+PAVILION_FAST = [f"geometry.rods.{k}.segments=4" for k in range(10)]
 OVERRIDES: dict[str, list[str]] = {"pavilion.yaml": PAVILION_FAST}
 
 ALL = sorted(p.name for p in SCENARIO_DIR.glob("*.yaml"))
