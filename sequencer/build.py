@@ -33,11 +33,12 @@ from .schema import LoadedScenario, RodSpec, Scenario, Source, Stage, raise_at
 
 DEFAULT_SEGMENTS = 16
 
-MAX_NODES = 1_000_000
-"""Models estimated above this many nodes (about 20 GB by BYTES_PER_NODE, near this 24 GiB machine's
-memory) are refused before building (a scenario may come from
-elsewhere, e.g. a shared sweep service: ``max_segment_length: 1e-4`` on long rods, or ``segments: 100000``
-on 80 rods, would otherwise allocate gigabytes and run for hours). Raise it per run with
+MAX_NODES = 800_000
+"""Models estimated above this many nodes (about 16 GB by BYTES_PER_NODE) are refused before building; a
+1e6-node gridshell ran out of memory in Newton's first iteration at 20.4 GB resident under a 21 GiB limit on
+this 24 GiB machine (the factor's fill grows faster than n, so 20 kB/node is a floor there). They are
+refused because a scenario may come from elsewhere, e.g. a shared sweep service: ``max_segment_length: 1e-4`` on long rods, or ``segments: 100000``
+on 80 rods, would otherwise allocate gigabytes and run for hours. Raise it per run with
 ``run-scenario --max-nodes N``, or for every run (sweeps, library callers) with the environment variable
 ``BENDFORM_MAX_NODES``; within Python, ``with build.node_limit(N): load_scenario(...)``."""
 
@@ -47,7 +48,7 @@ BYTES_PER_NODE = 20_000
 """[B] rough peak memory of a Newton solve per node (3 unknowns): the sparse Hessian and its
 pattern, the factor, assembly buffers and the recorded stage. Measured: 8.1 GB peak for a 399,424-node
 gridshell with PARDISO (20 kB/node; a lattice's factor fills more than a rod's: about 8 kB/node on a
-1e5-node rod model); the estimate printed with a refusal."""
+1e5-node rod model), more than 20.4 GB at 1e6 nodes; the estimate printed with a refusal."""
 
 _node_limit: ContextVar[int | None] = ContextVar("bendform_node_limit", default=None)
 

@@ -68,8 +68,8 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     p.add_argument("--golden", metavar="FILE", help="the golden JSON file for --check")
     p.add_argument("--validate", action="store_true", help="validate only, do not solve")
     p.add_argument("--max-nodes", type=int, metavar="N",
-                   help="refuse models estimated above N nodes before building them (default 2,000,000, or the "
-                        "environment variable BENDFORM_MAX_NODES; about 8 kB of memory per node)")
+                   help="refuse models estimated above N nodes before building them (default 800,000, or the "
+                        "environment variable BENDFORM_MAX_NODES; at least 20 kB of memory per node)")
     p.add_argument("--refine", action="store_true",
                    help="convergence study: double the segments until the stage results settle; report the "
                         "coarsest resolution that meets --refine-tol")

@@ -96,7 +96,7 @@ CASES = [
          make=_folder),
     Case("segments-100000-on-80-rods", ["{s}", "-o", "{out}"], 2,
          "geometry.rods.0.segments: the model would have about 8,000,080 nodes",
-         text=BIG.format(size="segments: 100000"), also=["above the limit of 1,000,000 nodes", "s.yaml:",
+         text=BIG.format(size="segments: 100000"), also=["above the limit of 800,000 nodes", "s.yaml:",
                                                          "--max-nodes N", "GiB"]),
     Case("max_segment_length-1e-4-on-80-rods", ["{s}", "-o", "{out}"], 2,
          "geometry.rods.0.max_segment_length: the model would have about 3,200,080 nodes",

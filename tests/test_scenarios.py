@@ -41,7 +41,7 @@ UPDATE = os.environ.get("BENDFORM_UPDATE_GOLDENS") == "1"
 PAVILION_FAST = [f"geometry.rods.{k}.segments=4" for k in range(10)]
 OVERRIDES: dict[str, list[str]] = {"pavilion.yaml": PAVILION_FAST}
 
-ALL = sorted(p.name for p in SCENARIO_DIR.glob("*.yaml"))
+ALL = sorted(p.name for p in SCENARIO_DIR.glob("*.yaml") if not p.name.startswith("."))
 
 
 def run(name: str, tmp_path) -> pathlib.Path:
