@@ -11,9 +11,9 @@ from the straight line the scenario cuts.
 
 Run: ``python benchmarks/pavilion_layout.py [results/pavilion.h5] [--stage couple]``
 (runs ``run-scenario pavilion.yaml`` first when the file is missing).
-Measured on 2026-12-16 at 8 segments per strip segment: the stress-free
-outlines lie within 0.5 mm of straight on every segment (1.0-1.95 m long),
-the strong-axis moment peaks at 97 N m (3.5 MPa, 7 % of the strength):
+Measured on 2026-12-16 at 12 segments per strip segment: the stress-free
+outlines lie within 0.55 mm of straight on every segment (1.0-1.95 m long),
+the strong-axis moment peaks at 101 N m (3.6 MPa, 7 % of the strength):
 the connections are reached by twisting the strips and bending them about
 their weak axis, so a straight cut is the right cutting pattern here.
 """

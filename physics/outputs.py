@@ -32,6 +32,11 @@ class Results:
         second (strong) axis, and the torque (zero columns without a frame).
     hinge_shear_stress: (h,) [Pa] largest St Venant shear stress |T| / (J / r_t).
     director: (t, 3) material director d1 of each frame edge (a strip's face normal).
+    joint_moment: (k, 3) [N m] at each rigid frame joint (a splice, or strips fixed where they cross), as
+        hinge_moment; a joint carries the moment where a point force (a bolt, a tie) meets a splice, so the
+        largest stress of a strip can sit there.
+    joint_utilisation: (k,) [-] the combined normal stress there over strength, with the section of the
+        joint's first rod (NaN without a strength).
     """
 
     reactions: np.ndarray
@@ -46,10 +51,15 @@ class Results:
     hinge_moment: np.ndarray | None = None
     hinge_shear_stress: np.ndarray | None = None
     director: np.ndarray | None = None
+    joint_moment: np.ndarray | None = None
+    joint_utilisation: np.ndarray | None = None
 
     @property
     def max_utilisation(self) -> float:
+        """The largest utilisation of every hinge and rigid frame joint (NaN where none has a strength)."""
         u = self.hinge_utilisation
+        if self.joint_utilisation is not None and self.joint_utilisation.size:
+            u = np.concatenate([u, self.joint_utilisation])
         u = u[np.isfinite(u)]
         return float(u.max()) if u.size else float("nan")
 
@@ -89,7 +99,10 @@ def evaluate(model: Model, supports: Supports, loads: Loads, state: State | np.n
         kappa[framed] = np.hypot(moments[framed, 0] / model.hinge_EI[framed],
                                  moments[framed, 1] / model.hinge_EI2[framed])
         shear[framed] = np.abs(moments[framed, 2]) / model.hinge_torsion_modulus[framed]
+    joint_moment, joint_util = _joint_stress(model, system, x, N)
     return Results(
+        joint_moment=joint_moment,
+        joint_utilisation=joint_util,
         hinge_moment=moments,
         hinge_shear_stress=shear,
         director=x[n:].copy() if model.framed else None,
@@ -105,13 +118,44 @@ def evaluate(model: Model, supports: Supports, loads: Loads, state: State | np.n
     )
 
 
-def relax(model: Model, state: State, hinges: np.ndarray, factor: float) -> Model:
+def _joint_stress(model: Model, system: System, x: np.ndarray, N: np.ndarray):
+    """(joint moments (k, 3), joint utilisation (k,)) of the rigid frame joints, or (None, None) without any.
+
+    The section is the first rod's (its hinges' section moduli, area and strength); the axial force the
+    mean of the joint's two segments, as at a hinge."""
+    if model.joint_nodes is None or not model.joint_count:
+        return None, None
+    M = system.joint_moments(x)
+    r = model.rod_count
+    W1, W2, A, fm = (np.full(r, np.nan) for _ in range(4))
+    h = np.flatnonzero(model.hinge_framed) if model.hinge_framed is not None else np.zeros(0, np.int64)
+    rod = model.hinge_rod[h]
+    W1[rod], W2[rod], A[rod], fm[rod] = (model.hinge_section_modulus[h], model.hinge_section_modulus2[h],
+                                         model.hinge_area[h], model.hinge_strength[h])
+    edges = model.joint_edges
+    first = model.edge_rod[edges[:, 0]]
+    # the bars of the joint's two frame edges (rod segments: the same node pairs)
+    n = model.node_count
+    key_bar = np.minimum(model.bar_nodes[:, 0], model.bar_nodes[:, 1]) * n + np.maximum(*model.bar_nodes.T)
+    en = model.edge_nodes[edges.ravel()]
+    key_edge = np.minimum(en[:, 0], en[:, 1]) * n + np.maximum(en[:, 0], en[:, 1])
+    order = np.argsort(key_bar, kind="stable")
+    pos = np.clip(np.searchsorted(key_bar[order], key_edge), 0, max(key_bar.size - 1, 0))
+    found = key_bar[order][pos] == key_edge if key_bar.size else np.zeros(key_edge.size, bool)
+    Ne = np.where(found, N[order][pos] if key_bar.size else 0.0, 0.0).reshape(-1, 2).mean(axis=1)
+    sigma = np.abs(Ne) / A[first] + np.abs(M[:, 0]) / W1[first] + np.abs(M[:, 1]) / W2[first]
+    util = np.where(model.joint_active, sigma / fm[first], np.nan)
+    return M, util
+
+
+def relax(model: Model, state: State, hinges: np.ndarray, factor: float, joints: np.ndarray | None = None) -> Model:
     """A model whose rest curvature (and, on framed rods, rest twist) at ``hinges`` has moved the
     fraction ``factor`` (0..1) of the way to its value at ``state``: creep or moisture relaxing
     the bending prestress of timber (factor 1: the state becomes stress-free in bending).
 
     Bending-vector hinges keep a rest curvature magnitude (their model), framed hinges both rest
-    material curvatures and the rest twist. Axial rest lengths are unchanged.
+    material curvatures and the rest twist; ``joints`` (rigid frame joints, e.g. splices) their rest
+    shape likewise. Axial rest lengths are unchanged.
     """
     if not 0.0 <= factor <= 1.0:
         raise ValueError(f"relaxation factor must lie in [0, 1], got {factor}")
@@ -135,7 +179,17 @@ def relax(model: Model, state: State, hinges: np.ndarray, factor: float) -> Mode
         sel = pick[system.framed_hinges]
         idx = system.framed_hinges[sel]
         rest_strain[idx] += factor * (q[sel] - rest_strain[idx])
-    return replace(model, hinge_rest_w=rest_w, hinge_rest_strain=rest_strain)
+    changes = {"hinge_rest_w": rest_w, "hinge_rest_strain": rest_strain}
+    joints = np.zeros(0, np.int64) if joints is None else np.asarray(joints, np.int64)
+    if joints.size and system.framed is not None:
+        active = np.flatnonzero(model.joint_active)
+        q = np.zeros((model.joint_count, 3))
+        q[active] = system.framed.strains(X)[-active.size:]  # the framed term's last elements are the joints
+        pick_j = joints[model.joint_active[joints]]
+        joint_rest = model.joint_rest.copy()
+        joint_rest[pick_j] += factor * (q[pick_j] - joint_rest[pick_j])
+        changes["joint_rest"] = joint_rest
+    return replace(model, **changes)
 
 
 def linear_response(model: Model, supports: Supports, loads_before: Loads, loads_after: Loads,

@@ -664,6 +664,17 @@ class System:
             out[self.framed_hinges] = self.framed.moments(x)[: self.framed_hinges.size]
         return out
 
+    def joint_moments(self, x: np.ndarray) -> np.ndarray:
+        """(k, 3) [N m] at each rigid frame joint (``Model.joint_nodes``; zero where removed): the bending
+        moments about the first (weak) and second (strong) axis and the torque, like ``hinge_moments``."""
+        model = self.model
+        k = model.joint_count if model.joint_nodes is not None else 0
+        out = np.zeros((k, 3))
+        active = np.flatnonzero(model.joint_active) if k else np.zeros(0, np.int64)
+        if self.framed is not None and active.size:  # the framed term's last elements (see _framed_rods)
+            out[active] = self.framed.moments(x)[-active.size:]
+        return out
+
     def hinge_bending_moment(self, x: np.ndarray) -> np.ndarray:
         """(h,) [N m] bending moment at each hinge (the resultant of both axes for framed rods)."""
         M = self.hinge_moments(x)

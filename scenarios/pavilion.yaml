@@ -24,13 +24,13 @@
 #   - connections are single bolts (pinned); splices are rigid; feet are pinned with the twist
 #     held while the strips are bent (a fork), then fixed in the foot rings as bent (clamped).
 # Every segment is cut straight: the outline that would carry no strong-axis moment in the
-# coupled ring (benchmarks/pavilion_layout.py) lies within 0.5 mm of straight on every segment.
+# coupled ring (benchmarks/pavilion_layout.py) lies within 0.6 mm of straight on every segment.
 #
-# SIMULATED (run-scenario pavilion.yaml; the README's table has the comparison):
-#   height 2.46 m under self-weight; 398.9 kg; 4 distinct flat segment outlines (the ring is
-#   rotationally symmetric: 1.0, 1.35, 1.40 and 1.95 m straight strips, the 1.35 m one twice);
-#   max utilisation 0.96 coupled, 0.98 under self-weight; relaxing half the bending prestress
-#   lets the crowns sag (see the README).
+# SIMULATED (run-scenario pavilion.yaml, 60 segments per strip; the README compares in full):
+#   height 2.49 m under self-weight; 398.9 kg; 4 distinct flat segment outlines (the ring is
+#   rotationally symmetric: straight strips of 1.0, 1.35, 1.40 and 1.95 m); max utilisation 0.88
+#   bolted, 0.86 under self-weight, 0.94 with the lamp; relaxing half the bending prestress lets
+#   the crowns sink 14 mm on average, 61 mm at most.
 #
 # Material: birch plywood (Handbook of Finnish Plywood, 2002, characteristic values for 6.5 mm):
 # E 10.97 GPa (bending along the face grain), f_m,k 50.9 MPa, 680 kg/m3; G 0.62 GPa.
@@ -47,7 +47,7 @@ sections:
 
 geometry:
   rods:   # segments laid flat along radii; e = even strips (at 0, 9, 18.. deg), o = odd (4.5, 13.5.. deg)
-    - &strip {name: e1, line: {start: [1.5, 0, 0], end: [2.5, 0, 0]}, material: birch_plywood, section: strip, segments: 8,
+    - &strip {name: e1, line: {start: [1.5, 0, 0], end: [2.5, 0, 0]}, material: birch_plywood, section: strip, segments: 12,
                rest: straight, normal: [0, 0, 1], polar: {count: 40}}
     - {name: e2, line: {start: [2.5, 0, 0], end: [3.9, 0, 0]}, <<: *strip}
     - {name: e3, line: {start: [3.9, 0, 0], end: [5.25, 0, 0]}, <<: *strip}

@@ -722,11 +722,15 @@ class Relax(Action):
 
     def apply(self, ctx: Context, s: float) -> Context:
         n = ctx.resolver.nodes(self.nodes, "nodes")
-        hinges = np.flatnonzero(np.isin(ctx.model.hinge_nodes[:, 1], n))
-        if not hinges.size:
+        m = ctx.model
+        hinges = np.flatnonzero(np.isin(m.hinge_nodes[:, 1], n))
+        # rigid frame joints (splices) at the selected nodes creep like the strip they join
+        joints = (np.flatnonzero(np.isin(m.joint_nodes[:, 1], n) | np.isin(m.joint_nodes[:, 2], n))
+                  if m.joint_nodes is not None and m.joint_count else np.zeros(0, np.int64))
+        if not hinges.size and not joints.size:
             raise FieldError("nodes", "no rod hinge (interior rod node) among the selected nodes: nothing to relax")
         state = State(position=ctx.position, director=ctx.director)
-        return replace(ctx, model=relax(ctx.model, state, hinges, self.factor))
+        return replace(ctx, model=relax(m, state, hinges, self.factor, joints=joints))
 
 
 class Remove(Action):

@@ -70,6 +70,10 @@ class StageResult:
     clamp_moment: np.ndarray | None = None
     """(c,) [N m] the bending moment each clamp exerts on its rod end (supports/clamp_nodes order)."""
     hinge_utilisation: np.ndarray | None = None
+    joint_moment: np.ndarray | None = None
+    """(k, 3) [N m] at each rigid frame joint (a splice of framed rods), as hinge_moment; None without."""
+    joint_utilisation: np.ndarray | None = None
+    """(k,) [-] combined normal stress over strength at each rigid frame joint; None without."""
     """(h,) [-] normal stress (axial and bending) over strength at each hinge (NaN without a strength)."""
     frames_axial_force: np.ndarray | None = None
     """(F, m) [N] bar axial force of each recorded frame (tension positive)."""
@@ -305,11 +309,13 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         final_director=d if ctx.model.framed else None,
         hinge_moment=res.hinge_moment if ctx.model.framed else None,
         hinge_utilisation=res.hinge_utilisation, clamp_moment=res.clamp_bending_moment,
+        joint_moment=res.joint_moment, joint_utilisation=res.joint_utilisation,
         snapped=snapped, snap_reason=snap_reason)
     r.frames_axial_force, r.frames_bending_moment = _frame_forces(stage, ctx0, index, N, rec, ctx.model)
     r.failures = check_expectations(stage, ctx, r) if converged else []
     if converged:
-        r.warnings = _dedupe(warnings) + utilisation_warnings(r.max_utilisation, res.hinge_utilisation, ctx.model)
+        r.warnings = _dedupe(warnings) + utilisation_warnings(r.max_utilisation, res.hinge_utilisation, ctx.model,
+                                                             res.joint_utilisation)
         if snapped:
             r.warnings.append(f"SNAPPED through: {snap_reason}")
     return r, replace(ctx, position=x, director=d)
@@ -360,14 +366,20 @@ def _dedupe(lines: list[str]) -> list[str]:
     return list(dict.fromkeys(lines))
 
 
-def utilisation_warnings(u: float, util: np.ndarray, model: Model) -> list[str]:
+def utilisation_warnings(u: float, util: np.ndarray, model: Model, joint_util: np.ndarray | None = None) -> list[str]:
     """A sentence when a stage's maximum utilisation ``u`` exceeds 1 (a material's strength is exceeded);
-    ``util`` is each hinge's utilisation (NaN without a strength)."""
+    ``util`` is each hinge's utilisation (NaN without a strength), ``joint_util`` each rigid frame joint's."""
     if not (np.isfinite(u) and u > 1.0):
         return []
     where = ""
     util = np.asarray(util, float)
-    if util.size and np.isfinite(util).any():
+    ju = np.asarray(joint_util, float) if joint_util is not None else np.zeros(0)
+    if ju.size and np.isfinite(ju).any() and (not util.size or not np.isfinite(util).any()
+                                              or np.nanmax(ju) > np.nanmax(util)):
+        k = int(np.nanargmax(ju))
+        rods = sorted({model.rod_names[int(model.edge_rod[e])] for e in model.joint_edges[k]})
+        where = f" at rigid joint {k} of {' and '.join(rods)}"
+    elif util.size and np.isfinite(util).any():
         h = int(np.nanargmax(util))
         rod = int(model.hinge_rod[h])
         over = int(np.sum(util > 1.0))

@@ -17,6 +17,7 @@ Layout::
         final/positions (n,3) [m], final/reactions (n,3) [N], final/axial_force (m,) [N],
         final/bending_moment (h,) [N m] (for framed rods the resultant of both axes),
         final/hinge_utilisation (h,) (normal stress |N|/A + |M|/W over strength; NaN without a strength),
+        final/joint_moment (k,3), final/joint_utilisation (k,) at rigid frame joints (framed splices), if any,
         final/clamp_moment (c,) [N m] (the bending moment at each clamp, supports/clamp_nodes order; stages
                             with clamps only)
         final/director (t,3), final/hinge_moment (h,3) [N m] (about the weak and strong axes, and the
@@ -320,6 +321,9 @@ class RunWriter:
             _ds(fi, "clamp_moment", r.clamp_moment)  # (c,) [N m], in supports/clamp_nodes order
         if getattr(r, "hinge_utilisation", None) is not None:
             _ds(fi, "hinge_utilisation", r.hinge_utilisation)  # (axial + bending stress) / strength
+        if getattr(r, "joint_moment", None) is not None:  # rigid frame joints (splices of framed rods)
+            _ds(fi, "joint_moment", r.joint_moment)
+            _ds(fi, "joint_utilisation", r.joint_utilisation)
         if getattr(r, "final_director", None) is not None:  # rods with a material frame
             _ds(fi, "director", r.final_director)
             _ds(fi, "hinge_moment", r.hinge_moment)

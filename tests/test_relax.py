@@ -73,3 +73,28 @@ def test_half_relaxation_halves_the_thrust(tmp_path, framed):
     arch, relaxed, end = _run(tmp_path, 0.5, framed)
     ratio = relaxed.reactions[end, 0] / arch.reactions[end, 0]
     assert ratio == pytest.approx(0.5, abs=1e-4)
+
+
+def test_a_splice_relaxes_with_the_strip(tmp_path):
+    """The framed arch made of two strips spliced rigidly at its crown: relaxed by half, the splice's moment
+    halves like the strip's on either side of it (a splice that kept its prestress would not)."""
+    text = (ARCH.replace("FACTOR", "0.5").replace(" FRAME", ", normal: [0, 0, 1]").replace(" TWIST", ", twist: fixed")
+            .replace("{name: strip, material: ply, section: strip, line: {start: [0, 0, 0], end: [1, 0, 0]}, segments: 40,",
+                     "{name: a, material: ply, section: strip, line: {start: [0, 0, 0], end: [0.5, 0, 0]}, segments: 20,\n"
+                     "       rest: straight, normal: [0, 0, 1]}\n"
+                     "    - {name: b, material: ply, section: strip, line: {start: [0.5, 0, 0], end: [1, 0, 0]}, segments: 20,")
+            .replace("nodes: [strip.start, strip.end]", "nodes: [a.start, b.end]")
+            .replace("{action: imperfection, nodes: strip,", "{action: imperfection, nodes: [a, b],")
+            .replace("nodes: strip.end, by:", "nodes: b.end, by:")
+            .replace("{action: relax, nodes: strip,", "{action: relax, nodes: [a, b],"))
+    text = text.replace("  - name: pin\n    actions:\n", "  - name: pin\n    actions:\n"
+                        "      - {action: join, a: a.end, b: b.start, type: rigid}\n")
+    p = tmp_path / "splice.yaml"
+    p.write_text(text)
+    r = run(load_scenario(p), tmp_path / "splice.h5")
+    assert r.ok, r.message
+    arch, relaxed = r.stages[1], r.stages[2]
+    m0, m1 = abs(arch.joint_moment[0, 0]), abs(relaxed.joint_moment[0, 0])
+    crown = np.abs(arch.hinge_moment[:, 0]).max()
+    assert m0 == pytest.approx(crown, rel=0.02)  # the splice sits at the crown: it carries the largest moment
+    assert m1 / m0 == pytest.approx(0.5, abs=0.02)

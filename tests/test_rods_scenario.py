@@ -226,3 +226,31 @@ def test_one_rigid_join_splices_many_framed_strips_with_frame_joints_only(tmp_pa
     assert torque.size == 6 * 19 and np.abs(-torque / (GJ * phi / L) - 1).max() < 1e-6
     with h5py.File(tmp_path / "s.h5", "r") as f:  # the rods' 120 segments and nothing else
         assert f["stages/01_twist/final/axial_force"].shape == (120,)
+        # the splices carry the same torque as the strip on either side, and report it
+        joint = f["stages/01_twist/final/joint_moment"][()]
+    assert joint.shape == (3, 3) and np.abs(-joint[:, 2] / (GJ * phi / L) - 1).max() < 1e-6
+    assert np.abs(joint[:, :2]).max() < 1e-6 * GJ * phi / L
+
+
+def test_a_splice_reports_its_moment_and_utilisation(tmp_path):
+    """A cantilever of two strips spliced rigidly at mid-length, a small tip load about the weak axis: the
+    splice carries P L / 2 (linear theory, to the deflection's order) and its utilisation is that moment
+    over the weak-axis section modulus and the strength; it counts in the stage's max utilisation."""
+    P, L, b, t, fm = 0.05, 1.0, 0.02, 0.004, 40e6
+    text = (SPLICE.replace("TYPE", "rigid").replace("density: 680}", f"density: 0, strength: {fm}}}")
+            .replace("nodes: [left.start, right.end]", "nodes: left.start")
+            .replace("{action: move, nodes: right.end, turn: 30, increments: 1}",
+                     f"{{action: load, nodes: right.end, force: [0, 0, {-P}]}}"))
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    r = run(load_scenario(p), tmp_path / "s.h5")
+    assert r.ok, r.message
+    with h5py.File(tmp_path / "s.h5", "r") as f:
+        g = f["stages/01_twist/final"]
+        M, u = g["joint_moment"][()], g["joint_utilisation"][()]
+        max_u = f["stages/01_twist"].attrs["max_utilisation"]
+    assert abs(abs(M[0, 0]) / (P * L / 2) - 1) < 2e-3
+    W1, W2 = b * t**2 / 6, t * b**2 / 6
+    bending = (abs(M[0, 0]) / W1 + abs(M[0, 1]) / W2) / fm
+    assert bending <= u[0] <= bending * (1 + 1e-4)  # plus the small axial stress of the bent strip
+    assert max_u >= u[0]
