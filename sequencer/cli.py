@@ -63,7 +63,8 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="print only errors and the final line")
     p.add_argument("--check", action="store_true",
                    help="run the scenario and compare each stage's key numbers with its committed golden values "
-                        "(tests/golden/<name>.json next to the bundled scenarios, or --golden FILE); exit 0 on a "
+                        "(tests/golden/<name>.json next to the bundled scenarios, or --golden FILE; a golden made at a "
+                        "test resolution names its --set overrides and is checked with them); exit 0 on a "
                         "match, 1 with the differences")
     p.add_argument("--golden", metavar="FILE", help="the golden JSON file for --check")
     p.add_argument("--validate", action="store_true", help="validate only, do not solve")
@@ -98,6 +99,20 @@ def _run_scenario(args) -> int:
 
     from .load import load_scenario
 
+    if args.check and not args.overrides:
+        # a golden file made at a test resolution (the pavilion's fast version) names its overrides
+        from . import golden
+
+        gf = Path(args.golden) if args.golden else golden.golden_path(args.scenario)
+        try:
+            made_with = golden.read(gf).get("overrides", []) if gf.is_file() else []
+        except (OSError, ValueError):
+            made_with = []
+        if made_with:
+            args.overrides = list(made_with)
+            if not args.quiet:
+                print(f"--check: {gf.name} holds the test run's version of this scenario; running it with "
+                      + " ".join(f"--set {o}" for o in made_with), flush=True)
     try:
         with node_limit(args.max_nodes):
             loaded = load_scenario(args.scenario, args.overrides)

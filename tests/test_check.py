@@ -49,3 +49,22 @@ def test_validate_only_solves_nothing(tmp_path, capsys):
     out = tmp_path / "v.h5"
     assert run_scenario_main([SCENARIO, "-o", str(out), "--validate"]) == 0
     assert "valid (2 stages" in capsys.readouterr().out and not out.exists()
+
+
+def test_a_golden_made_with_overrides_is_checked_with_them(tmp_path, capsys):
+    """A golden file made at a test resolution names its --set overrides; --check without --set runs
+    the scenario with them (so `run-scenario pavilion.yaml --check` checks the test run's version)."""
+    coarse = ["geometry.rods.0.segments=8", "geometry.rods.1.segments=8"]  # the planar pavilion's strips; 10 bundled
+    made = tmp_path / "made.h5"
+    assert run_scenario_main(["pavilion_planar.yaml", "-o", str(made), "--quiet", "--set", coarse[0],
+                              "--set", coarse[1]]) == 0
+    numbers = golden.key_numbers(made)
+    numbers["overrides"] = coarse
+    g = tmp_path / "coarse.json"
+    g.write_text(json.dumps(numbers))
+    assert run_scenario_main(["pavilion_planar.yaml", "-o", str(tmp_path / "c.h5"), "--check", "--golden", str(g)]) == 0
+    out = capsys.readouterr().out
+    assert "running it with --set geometry.rods.0.segments=8 --set geometry.rods.1.segments=8" in out and "check passed" in out
+    # an explicit --set wins: the bundled resolution does not match the coarse golden
+    assert run_scenario_main(["pavilion_planar.yaml", "-o", str(tmp_path / "d.h5"), "--quiet", "--check", "--golden", str(g),
+                              "--set", "geometry.rods.0.segments=10"]) == 1

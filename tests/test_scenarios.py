@@ -57,6 +57,8 @@ def run(name: str, tmp_path) -> pathlib.Path:
 def test_scenario_matches_golden(name, tmp_path):
     h5 = run(name, tmp_path)
     got = key_numbers(h5)
+    if OVERRIDES.get(name):  # run-scenario NAME --check applies them itself
+        got["overrides"] = OVERRIDES[name]
     assert all(s["converged"] for s in got["stages"].values())
     path = GOLDEN_DIR / (pathlib.Path(name).stem + ".json")
     if UPDATE:
