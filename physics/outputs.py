@@ -134,15 +134,8 @@ def _joint_stress(model: Model, system: System, x: np.ndarray, N: np.ndarray):
                                          model.hinge_area[h], model.hinge_strength[h])
     edges = model.joint_edges
     first = model.edge_rod[edges[:, 0]]
-    # the bars of the joint's two frame edges (rod segments: the same node pairs)
-    n = model.node_count
-    key_bar = np.minimum(model.bar_nodes[:, 0], model.bar_nodes[:, 1]) * n + np.maximum(*model.bar_nodes.T)
-    en = model.edge_nodes[edges.ravel()]
-    key_edge = np.minimum(en[:, 0], en[:, 1]) * n + np.maximum(en[:, 0], en[:, 1])
-    order = np.argsort(key_bar, kind="stable")
-    pos = np.clip(np.searchsorted(key_bar[order], key_edge), 0, max(key_bar.size - 1, 0))
-    found = key_bar[order][pos] == key_edge if key_bar.size else np.zeros(key_edge.size, bool)
-    Ne = np.where(found, N[order][pos] if key_bar.size else 0.0, 0.0).reshape(-1, 2).mean(axis=1)
+    bars = _bars_of(model, model.edge_nodes[edges.ravel()])  # a frame edge is a rod segment, a bar
+    Ne = np.where(bars >= 0, N[np.maximum(bars, 0)], 0.0).reshape(-1, 2).mean(axis=1)
     sigma = np.abs(Ne) / A[first] + np.abs(M[:, 0]) / W1[first] + np.abs(M[:, 1]) / W2[first]
     util = np.where(model.joint_active, sigma / fm[first], np.nan)
     return M, util
@@ -164,8 +157,6 @@ def relax(model: Model, state: State, hinges: np.ndarray, factor: float, joints:
     system = System(model, Supports.free(model), Loads.none(model))
     rest_w = model.hinge_rest_w.copy()
     rest_strain = model.hinge_rest_strain.copy()
-    vector = np.zeros(model.hinge_count, bool)
-    vector[system.bending_index] = True
     pick = np.zeros(model.hinge_count, bool)
     pick[hinges] = True
     if system.bending is not None:
@@ -174,17 +165,16 @@ def relax(model: Model, state: State, hinges: np.ndarray, factor: float, joints:
         sel = pick[system.bending_index]
         idx = system.bending_index[sel]
         rest_w[idx] += factor * (now[sel] - rest_w[idx])
-    if system.framed is not None and system.framed_hinges.size:
-        q = system.framed.strains(X)[: system.framed_hinges.size]
+    strains = system.framed.strains(X) if system.framed is not None else None
+    if strains is not None and system.framed_hinges.size:
+        q = strains[: system.framed_hinges.size]
         sel = pick[system.framed_hinges]
         idx = system.framed_hinges[sel]
         rest_strain[idx] += factor * (q[sel] - rest_strain[idx])
     changes = {"hinge_rest_w": rest_w, "hinge_rest_strain": rest_strain}
     joints = np.zeros(0, np.int64) if joints is None else np.asarray(joints, np.int64)
-    if joints.size and system.framed is not None:
-        active = np.flatnonzero(model.joint_active)
-        q = np.zeros((model.joint_count, 3))
-        q[active] = system.framed.strains(X)[-active.size:]  # the framed term's last elements are the joints
+    if joints.size and strains is not None:
+        q = system.joint_values(strains)
         pick_j = joints[model.joint_active[joints]]
         joint_rest = model.joint_rest.copy()
         joint_rest[pick_j] += factor * (q[pick_j] - joint_rest[pick_j])

@@ -667,12 +667,17 @@ class System:
     def joint_moments(self, x: np.ndarray) -> np.ndarray:
         """(k, 3) [N m] at each rigid frame joint (``Model.joint_nodes``; zero where removed): the bending
         moments about the first (weak) and second (strong) axis and the torque, like ``hinge_moments``."""
+        return self.joint_values(self.framed.moments(x) if self.framed is not None else None)
+
+    def joint_values(self, element_values: np.ndarray | None) -> np.ndarray:
+        """(k, 3) per model joint (zero where removed) of per-element values of the framed term (its
+        strains or moments): the active joints are the term's last elements (see ``_framed_rods``)."""
         model = self.model
         k = model.joint_count if model.joint_nodes is not None else 0
         out = np.zeros((k, 3))
         active = np.flatnonzero(model.joint_active) if k else np.zeros(0, np.int64)
-        if self.framed is not None and active.size:  # the framed term's last elements (see _framed_rods)
-            out[active] = self.framed.moments(x)[-active.size:]
+        if element_values is not None and active.size:
+            out[active] = element_values[-active.size:]
         return out
 
     def hinge_bending_moment(self, x: np.ndarray) -> np.ndarray:

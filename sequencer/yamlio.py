@@ -131,13 +131,14 @@ class LineLoader(yaml.SafeLoader):
                 if isinstance(key, (list, dict)):
                     raise yaml.constructor.ConstructorError(None, None, "a mapping key must be a scalar",
                                                             key_node.start_mark)
-                if k < merged:
-                    if key in out:  # several merged mappings: the first one given wins, as in YAML's merge
-                        continue
-                    inherited.add(key)
-                elif key in inherited:  # the mapping's own key overrides the merged one
-                    inherited.discard(key)
-                    del out[key]
+                if k < merged or key in inherited:
+                    # merged pairs come in reverse order of the merge list (PyYAML's flatten_mapping), so a
+                    # later pair overrides: the first mapping listed wins, and the mapping's own keys win
+                    out.pop(key, None)
+                    if k < merged:
+                        inherited.add(key)
+                    else:
+                        inherited.discard(key)
                 if key in out:
                     raise yaml.constructor.ConstructorError(
                         None, None, f"duplicate key {key!r} (first given on line {lines[path + (key,)]})",

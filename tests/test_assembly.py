@@ -175,44 +175,18 @@ def test_hessian_is_on_its_pattern_and_factors_without_conversion(case):
 
 
 # ------------------------------------------------------------------ pattern
-def _pattern_reference(element_dofs, dof_index):
-    """The pattern as first built (one sort of every element entry's key): (indptr, indices, size, slots)."""
-    size = int(dof_index.max()) + 1 if dof_index.size else 0
-    m = max(size, 1)
-    keys, counts = [], []
-    for dofs in element_dofs:
-        r = np.where(dofs >= 0, dof_index[np.maximum(dofs, 0)], -1)
-        p = dofs.shape[1]
-        rows = np.repeat(r, p, axis=1).ravel()
-        cols = np.tile(r, (1, p)).ravel()
-        k = cols.astype(np.int64) * m + rows
-        k[(rows < 0) | (cols < 0)] = -1
-        keys.append(k)
-        counts.append(k.size)
-    allkeys = np.concatenate(keys) if keys else np.zeros(0, np.int64)
-    keep = allkeys >= 0
-    kept = allkeys[keep]
-    diag = np.arange(size, dtype=np.int64) * (size + 1)
-    uniq, inverse = np.unique(np.concatenate([kept, diag]), return_inverse=True)
-    nnz = uniq.size
-    slot = np.full(allkeys.size, nnz, np.intp)
-    slot[keep] = inverse[: kept.size]
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(uniq // m, minlength=size))])
-    bounds = np.cumsum([0] + counts)
-    return indptr, uniq % m, size, [slot[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-
-
 def _assert_pattern_is_the_reference(system, dof_index, blocks=True):
-    from physics.system import _pattern_by_blocks
+    from physics.system import _pattern_by_blocks, _pattern_by_sort
 
     if blocks:  # the fast route applies (no fall-back to the sort)
         assert _pattern_by_blocks(system._element_dofs, dof_index) is not None
     pat = system._build_pattern(dof_index)
-    indptr, indices, size, slots = _pattern_reference(system._element_dofs, dof_index)
-    assert pat.size == size and pat.csc.indptr.dtype == np.int32 and pat.csc.indices.dtype == np.int32
-    assert np.array_equal(pat.csc.indptr, indptr) and np.array_equal(pat.csc.indices, indices)
-    assert len(pat.slots) == len(slots)
-    for a, b in zip(pat.slots, slots):
+    # the reference: one sort of every element entry's key (the fall-back route, built independently)
+    ref = _pattern_by_sort(system._element_dofs, dof_index)
+    assert pat.size == ref.size and pat.csc.indptr.dtype == np.int32 and pat.csc.indices.dtype == np.int32
+    assert np.array_equal(pat.csc.indptr, ref.csc.indptr) and np.array_equal(pat.csc.indices, ref.csc.indices)
+    assert len(pat.slots) == len(ref.slots)
+    for a, b in zip(pat.slots, ref.slots):
         assert a.dtype == b.dtype and np.array_equal(a, b)
 
 

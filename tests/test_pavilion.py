@@ -53,9 +53,8 @@ def _read(h5):
                                    "snapped": bool(g.attrs.get("snapped", False))}
               for k, g in f["stages"].items()}
         mass = f["model/node_mass"][()]
-        links = f["model/link_nodes"][()] if "model/link_nodes" in f else None
     rods = {n: nodes[i][nodes[i] >= 0] for i, n in enumerate(names)}
-    return rods, st, mass, links
+    return rods, st, mass
 
 
 def _crown(rods):
@@ -64,7 +63,7 @@ def _crown(rods):
 
 
 def test_ring_is_rotationally_symmetric_and_weighs_its_plywood(runs):
-    rods, st, mass, _ = _read(runs["coupled"])
+    rods, st, mass = _read(runs["coupled"])
     assert len(rods) == 400
     # 80 strips x 7.05 m x 0.16 m x 6.5 mm x 680 kg/m3
     assert mass.sum() == pytest.approx(80 * 7.05 * 0.16 * 0.0065 * 680, rel=1e-9)
@@ -81,7 +80,7 @@ def test_ring_is_rotationally_symmetric_and_weighs_its_plywood(runs):
 
 
 def test_every_bolt_closes_and_the_ring_stands_up(runs):
-    rods, st, _, _ = _read(runs["coupled"])
+    rods, st, _ = _read(runs["coupled"])
     x = st["couple"]["x"]
     even = np.array([rods[f"e{k}_{i}"][-1] for i in range(40) for k in (1, 3, 2, 4)])
     odd = np.array([rods[f"o{k}_{(i if k in (1, 3) else i - 1) % 40}"][-1] for i in range(40) for k in (1, 3, 2, 4)])
@@ -95,7 +94,7 @@ def test_the_coupling_holds_the_ring(runs):
     same strips clamped at their feet but not bolted together pass a limit point and collapse."""
     defl, snapped = {}, {}
     for k, h5 in runs.items():
-        rods, st, _, _ = _read(h5)
+        rods, st, _ = _read(h5)
         c = _crown(rods)
         defl[k] = float(np.linalg.norm(st["service-load"]["x"][c] - st["self-weight"]["x"][c]))
         snapped[k] = st["service-load"]["snapped"]
@@ -105,7 +104,7 @@ def test_the_coupling_holds_the_ring(runs):
 
 
 def test_damp_halves_the_prestress_and_the_ring_sags(runs):
-    rods, st, _, _ = _read(runs["coupled"])
+    rods, st, _ = _read(runs["coupled"])
     z0, z1 = st["self-weight"]["x"][:, 2], st["damp"]["x"][:, 2]
     crown = np.array([r[len(r) // 2] for n, r in rods.items() if n.startswith(("e3_", "o3_"))])
     sag = float(np.mean(z0[crown] - z1[crown]))

@@ -97,4 +97,5 @@ def test_a_splice_relaxes_with_the_strip(tmp_path):
     m0, m1 = abs(arch.joint_moment[0, 0]), abs(relaxed.joint_moment[0, 0])
     crown = np.abs(arch.hinge_moment[:, 0]).max()
     assert m0 == pytest.approx(crown, rel=0.02)  # the splice sits at the crown: it carries the largest moment
-    assert m1 / m0 == pytest.approx(0.5, abs=0.02)
+    # 0.500008 measured; a splice that kept its prestress gives 0.52 (it then carries more than its share)
+    assert m1 / m0 == pytest.approx(0.5, abs=1e-3)

@@ -245,3 +245,14 @@ stages:""").replace("nodes: [strip.start, strip.end]", "nodes: all")
     assert len(m.rod_node_list[m.rod_names.index("b_2")]) == 3  # segments: 2, merged from the anchor
     issue, msg = refused(text.replace("{<<: *spoke, name: b,", "{<<: *spoke, name: b, name: c,"), tmp_path)
     assert "duplicate key 'name'" in msg, msg
+
+
+def test_merge_keys_follow_yaml_the_first_merged_mapping_and_the_own_keys_win():
+    import yaml
+
+    from sequencer.yamlio import load_yaml
+
+    text = "a: &a {x: 1, y: 1}\nb: &b {x: 2, z: 2}\nc: {<<: [*a, *b], w: 0}\nd: {<<: [*b, *a], x: 9}\n"
+    got = load_yaml(text, "t.yaml")[0]
+    assert got == yaml.safe_load(text)
+    assert got["c"] == {"x": 1, "y": 1, "z": 2, "w": 0} and got["d"] == {"x": 9, "y": 1, "z": 2}
