@@ -26,6 +26,7 @@ Layout::
         supports/fixed (n,3), supports/target (n,3) [m], supports/clamp_nodes (c,2), supports/clamp_tangent (c,3)
         loads/force (n,3) [N], loads/gravity (3,) [m/s2]
         model/bar_nodes, bar_rest_length, bar_active, bar_tension_only, link_nodes, link_active  (as in the stage)
+        model/joint_nodes (k,4) (A, B, B2, C of each rigid frame joint, in final/joint_* order), if any
 
 A stage group is written in one go after the stage finished and its
 ``complete`` attribute is set last: an interrupted run leaves every finished
@@ -345,6 +346,8 @@ class RunWriter:
         for k in ("bar_nodes", "bar_rest_length", "bar_active", "bar_tension_only", "link_nodes", "link_active",
                   "node_mass"):
             _ds(m, k, getattr(r.model, k))
+        if r.model.joint_count:  # rigid frame joints (A, B, B2, C): which rods are spliced, where joint values sit
+            _ds(m, "joint_nodes", r.model.joint_nodes)
         a["complete"] = True
         self.publish()
 
