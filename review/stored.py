@@ -122,17 +122,27 @@ def hinge_utilisation(run: Run, moment: np.ndarray) -> np.ndarray:
     return np.abs(moment) / Z / fy
 
 
-def member_values(run: Run, stage: StageData, hinge_values: np.ndarray) -> np.ndarray:
+def member_values(run: Run, stage: StageData, hinge_values: np.ndarray,
+                  joint_values: np.ndarray | None = None) -> np.ndarray:
     """(..., m) a hinge quantity on members: the maximum of its end nodes' values (0 at rod ends).
 
     The maximum, not the mean, so the member colours (and a colour bar scaled to them) reach the peak hinge
     value that titles and tables state. Bars that belong to no rod carry no bending and get 0.
+    ``joint_values``: (k,) the same quantity at the stage's rigid frame joints (``final/joint_utilisation``):
+    it goes to both nodes of each joint (B and B2 of ``model/joint_nodes``), so the two segments a splice
+    joins show it; ignored where the file does not say where its joints are.
     """
     hinge_values = np.nan_to_num(np.asarray(hinge_values, float))
     n = run.node_count
     centre = run.model["hinge_nodes"][:, 1]
     node = np.zeros(hinge_values.shape[:-1] + (n,))
     node[..., centre] = hinge_values  # one hinge per interior rod node
+    jn = stage.data.get("model/joint_nodes")
+    if joint_values is not None and jn is not None and hinge_values.ndim == 1 \
+            and jn.shape[0] == np.size(joint_values):
+        jv = np.nan_to_num(np.asarray(joint_values, float))
+        for col in (1, 2):
+            np.maximum.at(node, jn[:, col], jv)
     bars = stage.bars
     out = np.maximum(node[..., bars[:, 0]], node[..., bars[:, 1]]) if bars.size else node[..., :0]
     out[..., run.bar_rod(stage) < 0] = 0.0
@@ -164,9 +174,23 @@ def hinge_field(run: Run, moment: np.ndarray, utilisation: np.ndarray | None = N
 
 
 def final_field(run: Run, stage: StageData) -> tuple[np.ndarray, np.ndarray, str]:
-    """(member values, hinge values, label) of a stage's final state (stored utilisation where present)."""
+    """(member values, hinge values, label) of a stage's final state (stored utilisation where present,
+    the rigid frame joints' utilisation on the segments they join)."""
     hinge, label = hinge_field(run, stage.data["final/bending_moment"], stage.data.get("final/hinge_utilisation"))
-    return member_values(run, stage, hinge), hinge, label
+    joints = stage.data.get("final/joint_utilisation") if label == COMBINED_LABEL else None
+    return member_values(run, stage, hinge, joints), hinge, label
+
+
+def stage_peak(run: Run, stage: StageData) -> float:
+    """The true maximum of a stage's final colour field: hinges, rigid frame joints (splices) and members; for
+    the stored utilisation at least the stage's ``max_utilisation`` (the value titles and tables state)."""
+    members, hinge, label = final_field(run, stage)
+    vals = [members, hinge]
+    if label == COMBINED_LABEL:
+        vals.append(np.asarray(stage.data.get("final/joint_utilisation", np.zeros(0)), float))
+        vals.append(np.array([float(stage.attrs.get("max_utilisation", np.nan))]))
+    finite = [v[np.isfinite(v)] for v in (np.ravel(v) for v in vals)]
+    return max([float(v.max()) for v in finite if v.size] + [0.0])
 
 
 def frame_fields(run: Run, stage: StageData, M: np.ndarray) -> tuple[np.ndarray, str]:
@@ -274,13 +298,23 @@ def frame_labels(stage: StageData, pick: np.ndarray) -> list[str]:
 
 def shown_frames(stage: StageData, limit: int) -> tuple[np.ndarray, list[str]]:
     """(indices into :func:`frames_or_final`'s rows, their :func:`frame_labels`): at most ``limit`` frames,
-    the final state always last, no label twice. A recorded frame with the label of the next one (an
-    increment's last iterate recorded again at its end) is left out, so a slider names each frame once and
-    each GIF frame differs from the previous one (Pillow would merge identical ones)."""
-    F = stage.data["frames/positions"].shape[0]
+    the final state always last, no label twice and no state twice. A recorded frame with the label of the
+    next one (an increment's last iterate recorded again at its end), or with the same positions (and
+    directors) as the next one (the last iterate is the final state), is left out, so a slider names each
+    frame once and each GIF frame shows a new state."""
+    d = stage.data
+    F = d["frames/positions"].shape[0]
     labels = frame_labels(stage, np.arange(F + 1))
+    X = np.concatenate([d["frames/positions"], d["final/positions"][None]])
+    same = np.all(X[:-1] == X[1:], axis=(1, 2)) if F else np.zeros(0, bool)
+    D = d.get("frames/director")
+    if F and D is not None and "final/director" in d and D.shape == (F,) + d["final/director"].shape:
+        D = np.concatenate([D, d["final/director"][None]])
+        same &= np.all(D[:-1] == D[1:], axis=(1, 2))
     keep, seen = [F], {labels[F]}
     for k in range(F - 1, -1, -1):
+        if same[k] and keep[-1] == k + 1:  # the same state as the next shown frame
+            continue
         if labels[k] not in seen:
             keep.append(k)
             seen.add(labels[k])
@@ -314,3 +348,56 @@ def frames_or_final(stage: StageData) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return (np.concatenate([X, d["final/positions"][None]]),
             np.concatenate([N, d["final/axial_force"][None]]),
             np.concatenate([M, d["final/bending_moment"][None]]))
+
+
+# ------------------------------------------------------------------------------- strips and rings
+def rod_strips(run: Run, stage: StageData) -> np.ndarray:
+    """(r,) the strip of each rod: rods spliced end to end by the stage's rigid frame joints
+    (``model/joint_nodes``) share one strip number (0, 1, ...); without that dataset every rod is its own."""
+    r = len(run.rod_names)
+    jn = stage.data.get("model/joint_nodes")
+    if jn is None or not jn.shape[0] or r == 0:
+        return np.arange(r)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    node_rod = np.full(run.node_count, -1, np.int64)
+    for k, nodes in enumerate(run.rod_nodes):
+        node_rod[nodes] = k
+    a, b = node_rod[jn[:, 1]], node_rod[jn[:, 2]]
+    ok = (a >= 0) & (b >= 0)
+    g = coo_matrix((np.ones(int(ok.sum())), (a[ok], b[ok])), shape=(r, r))
+    return connected_components(g, directed=False)[1]
+
+
+@dataclass
+class Ring:
+    """A model whose plan is a ring: a hole in the middle, members all around it."""
+    centre: np.ndarray
+    """(2,) [m] the plan's centre (x, y)."""
+    inner: float
+    """[m] the smallest plan distance of a node from the centre."""
+    outer: float
+    """[m] the largest."""
+
+
+RING_SECTORS = 12
+"""A plan is ring-like where nodes lie in each of this many equal sectors around its centre."""
+
+
+def ring_of(x: np.ndarray, hole: float = 0.1) -> Ring | None:
+    """The ring of the points ``x`` (n,3) seen from above, or None: a plan is ring-like where no point lies
+    within ``hole`` of the largest distance from the centre of its bounding box and points lie in every
+    sector of :data:`RING_SECTORS` around it (a ring or a dome with an oculus; not a strip or a disc)."""
+    p = np.asarray(x, float).reshape(-1, 3)[:, :2]
+    if p.shape[0] < 3 * RING_SECTORS:
+        return None
+    centre = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    d = p - centre
+    r = np.hypot(d[:, 0], d[:, 1])
+    if r.max() <= 0 or r.min() < hole * r.max():
+        return None
+    sector = np.floor((np.arctan2(d[:, 1], d[:, 0]) + np.pi) / (2 * np.pi) * RING_SECTORS).astype(int)
+    if np.unique(np.clip(sector, 0, RING_SECTORS - 1)).size < RING_SECTORS:
+        return None
+    return Ring(centre, float(r.min()), float(r.max()))

@@ -17,12 +17,25 @@ def table(rows: list[list[str]], header: list[str]) -> str:
     return "\n".join([line(header), line(["-" * w for w in widths])] + [line(r) for r in rows])
 
 
+def util_text(u) -> str:
+    """A utilisation to 3 significant digits, with as many more as it takes that a value above or below 1
+    does not print as 1 (1.003, not 1; 0.9996, not 1)."""
+    u = float(u)
+    if u != u:
+        return "nan"
+    for digits in range(3, 17):
+        text = f"{u:.{digits}g}"
+        if (float(text) == 1.0) == (u == 1.0):
+            return text
+    return repr(u)
+
+
 def util_cell(u) -> str:
     """Max utilisation for the table: '-' without a strength, a '!' above 1."""
     u = float(u)
     if u != u:
         return "-"
-    return f"{u:.3g}" + (" !" if u > 1.0 else "")
+    return util_text(u) + (" !" if u > 1.0 else "")
 
 
 def stage_row(name, solver, converged, iterations, residual, wall, disp, reac, util=float("nan")) -> list[str]:

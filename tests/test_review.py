@@ -450,7 +450,8 @@ def test_ribbon_stress_figure_fills_a_quad_per_edge_and_marks_the_peak(strip_run
         peak = max(float(np.nanmax(s.data["final/hinge_utilisation"])) for s in r.stages)
         bar = next(ax for ax in fig.axes if ax.get_ylabel().startswith("utilisation (combined"))
         labels = [t.get_text() for t in bar.get_yticklabels()]
-        assert labels[-1] == f"peak {peak:.3g}" and bar.get_ylim()[1] == pytest.approx(peak)
+        where = max(r.stages, key=lambda s: float(np.nanmax(s.data["final/hinge_utilisation"]))).key
+        assert labels[-1] == f"peak {peak:.3g}\n({where})" and bar.get_ylim()[1] == pytest.approx(peak)
     finally:
         import matplotlib.pyplot as plt
 
@@ -535,7 +536,7 @@ def test_members_are_coloured_by_the_maximum_of_their_end_hinges(elastica_run):
         peak = max(float(np.nanmax(t.data["final/hinge_utilisation"])) for t in r.stages)
         bar = next(ax for ax in fig.axes if ax.get_ylabel().startswith("utilisation"))
         assert bar.get_ylim()[1] == pytest.approx(peak)
-        assert [t.get_text() for t in bar.get_yticklabels()][-1] == f"peak {peak:.3g}"
+        assert [t.get_text() for t in bar.get_yticklabels()][-1] == f"peak {peak:.3g}\n(01_buckle)"
         top = max(float(np.max(c.get_array())) for ax in fig.axes for c in ax.collections
                   if isinstance(c, LineCollection) and c.get_array() is not None)
         assert top == pytest.approx(peak, rel=1e-12)
