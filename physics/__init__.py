@@ -19,7 +19,8 @@ from .sections import Material, Section
 from .state import Loads, Report, State, Supports
 from .solvers import SOLVERS, solve, settings_for
 from .solvers.common import DynamicRelaxationSettings, NewtonSettings, Settings, VerletSettings
-from .outputs import Results, evaluate, imperfection, linear_response, relax
+from .outputs import Results, clearance, evaluate, imperfection, linear_response, relax
+from .contact import ContactSettings, Obstacle
 
 
 def __getattr__(name):  # PEP 562: closed_form (scipy.integrate, optimize, special) only when asked for
@@ -32,5 +33,5 @@ def __getattr__(name):  # PEP 562: closed_form (scipy.integrate, optimize, speci
 __all__ = [
     "Material", "Section", "ModelBuilder", "Model", "Supports", "Loads", "State", "Report",
     "solve", "SOLVERS", "settings_for", "Settings", "NewtonSettings", "DynamicRelaxationSettings",
-    "VerletSettings", "Results", "evaluate", "imperfection", "relax", "linear_response", "closed_form",
+    "VerletSettings", "Results", "evaluate", "clearance", "ContactSettings", "Obstacle", "imperfection", "relax", "linear_response", "closed_form",
 ]

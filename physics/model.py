@@ -136,6 +136,12 @@ class Model:
     """(r, 3) [N m2] EI1 (weak), EI2 (strong) and GJ of each rod (GJ 0 without a frame)."""
     rod_width: np.ndarray | None = None
     """(r,) [m] section width across the second axis (a strip's b), for drawing ribbons."""
+    rod_thickness: np.ndarray | None = None
+    """(r,) [m] section extent across the first axis (2 c: a strip's t, a round rod's d): the body's
+    thickness for contact (physics.contact)."""
+    contact: object = None
+    """physics.contact.ContactSettings of the scene, or None: its bodies do not touch (clearance is still
+    reported)."""
 
     joint_nodes: np.ndarray | None = None
     """(k, 4) int nodes (A, B, B2, C) of each rigid frame joint: segment A->B of one framed rod ends at
@@ -171,6 +177,8 @@ class Model:
         for key, value in defaults.items():
             if getattr(self, key) is None:
                 object.__setattr__(self, key, value)
+        if self.rod_thickness is None:
+            object.__setattr__(self, "rod_thickness", self.rod_width.copy())
         if len(self.rod_model) != r:
             object.__setattr__(self, "rod_model", tuple(
                 "material frame" if self.rod_framed[i] else "bending vector" for i in range(r)))
@@ -383,7 +391,14 @@ def _lump(nodes: np.ndarray, element_mass: np.ndarray, n: int) -> np.ndarray:
 
 
 def _directors(name, points: np.ndarray, normal) -> np.ndarray:
-    """(k, 3) unit directors of the k segments of a polyline: ``normal`` made normal to each segment."""
+    """(k, 3) unit directors of the k segments of a polyline: ``normal`` made normal to each segment.
+
+    The directors are continuous along the rod: where the tangent turns through the normal's direction (an
+    arc in the xz plane given the normal z, at its top) the projection changes sign, and a 180-degree flip
+    of the face between two segments would be read as a rest twist of half a turn. Each director takes
+    the sign that agrees with its predecessor carried along the rod (for a strip, d and -d are the same
+    face); the first segment's follows ``normal``.
+    """
     t = np.diff(points, axis=0)
     t /= np.linalg.norm(t, axis=1, keepdims=True)
     nrm = np.asarray(normal, float)
@@ -391,17 +406,30 @@ def _directors(name, points: np.ndarray, normal) -> np.ndarray:
         nrm = np.broadcast_to(nrm, t.shape)
     if nrm.shape != t.shape or not np.all(np.isfinite(nrm)):
         raise ValueError(f"rod {name!r}: normal must be 3 finite numbers or one per segment ({t.shape[0]}, 3)")
-    size = np.linalg.norm(nrm, axis=1)
-    if not np.all(size > 0):
+    big = np.abs(nrm).max(axis=1, keepdims=True)
+    if not np.all(big > 0):
         raise ValueError(f"rod {name!r}: normal must be a non-zero vector")
-    nrm = nrm / size[:, None]
+    nrm = nrm / big  # a largest component of 1 first: |(0, 0, 1e300)| overflows to inf
+    nrm = nrm / np.linalg.norm(nrm, axis=1)[:, None]
     d = nrm - np.einsum("ij,ij->i", nrm, t)[:, None] * t
     size = np.linalg.norm(d, axis=1)
     bad = np.flatnonzero(size < 1e-6)
     if bad.size:
         raise ValueError(f"rod {name!r}: normal is parallel to the rod at segment {int(bad[0])} (it must point "
                          f"across the rod: the direction the strip's wide face looks)")
-    return d / size[:, None]
+    d = d / size[:, None]
+    if len(d) > 1:
+        # d[i-1] carried to segment i by parallel transport (the rotation taking t[i-1] to t[i]), then the
+        # sign of its agreement with d[i]; the flips accumulate along the rod
+        a, c = t[:-1], t[1:]
+        axis = np.cross(a, c)
+        cos = np.einsum("ij,ij->i", a, c)
+        prev = d[:-1]
+        carried = (prev * cos[:, None] + np.cross(axis, prev)
+                   + np.einsum("ij,ij->i", axis, prev)[:, None] * axis / (1.0 + np.maximum(cos, -1.0 + 1e-12))[:, None])
+        agree = np.where(np.einsum("ij,ij->i", carried, d[1:]) < 0.0, -1.0, 1.0)
+        d[1:] *= np.cumprod(agree)[:, None]
+    return d
 
 
 def resample_polyline(points: np.ndarray, segments: int) -> np.ndarray:
@@ -599,7 +627,7 @@ class ModelBuilder:
                      + f" (EI2/EI1 = {section.I2 / section.I:.3g}, GJ/EI1 = {G * section.J / (material.E * section.I):.3g})")
         self._hinges.append(hinge)
         self._hinge_count += h
-        self._rod_info.append((stiffness, model, normal is not None, 2.0 * section.c2))
+        self._rod_info.append((stiffness, model, normal is not None, 2.0 * section.c2, 2.0 * section.c))
         self._rods.append((name, nodes, closed))
         self._rod_names.add(name)
         return r
@@ -686,6 +714,7 @@ class ModelBuilder:
             rod_model=tuple(i[1] for i in self._rod_info),
             rod_stiffness=np.array([i[0] for i in self._rod_info], float).reshape(-1, 3),
             rod_width=np.array([i[3] for i in self._rod_info], float).reshape(-1),
+            rod_thickness=np.array([i[4] for i in self._rod_info], float).reshape(-1),
             link_nodes=np.zeros((0, 2), dtype=np.int64),
             link_stiffness=np.zeros(0),
             link_active=np.zeros(0, dtype=bool),

@@ -37,6 +37,8 @@ class Results:
         largest stress of a strip can sit there.
     joint_utilisation: (k,) [-] the combined normal stress there over strength, with the section of the
         joint's first rod (NaN without a strength).
+    contact_force: (n, 3) [N] the force contact (other bodies and obstacles) exerts on each node; zero
+        where nothing touches or contact is off (physics.contact).
     """
 
     reactions: np.ndarray
@@ -53,6 +55,7 @@ class Results:
     director: np.ndarray | None = None
     joint_moment: np.ndarray | None = None
     joint_utilisation: np.ndarray | None = None
+    contact_force: np.ndarray | None = None
 
     @property
     def max_utilisation(self) -> float:
@@ -100,7 +103,12 @@ def evaluate(model: Model, supports: Supports, loads: Loads, state: State | np.n
                                  moments[framed, 1] / model.hinge_EI2[framed])
         shear[framed] = np.abs(moments[framed, 2]) / model.hinge_torsion_modulus[framed]
     joint_moment, joint_util = _joint_stress(model, system, x, N)
+    contact_force = np.zeros((n, 3))
+    if system.contact is not None:
+        g, _, _ = system.contact.derivatives(x.reshape(-1, 3), hessian=False)
+        contact_force = -g.reshape(-1, 3)[:n]
     return Results(
+        contact_force=contact_force,
         joint_moment=joint_moment,
         joint_utilisation=joint_util,
         hinge_moment=moments,
@@ -255,3 +263,21 @@ def imperfection(model: Model, x: np.ndarray, nodes: np.ndarray, direction, ampl
     s = s / s[-1] if s[-1] > 0 else s
     out[nodes] += amplitude * np.sin(np.pi * s)[:, None] * d[None, :]
     return out
+
+
+def clearance(model: Model, supports: Supports, state: State | np.ndarray) -> dict | None:
+    """The smallest gap between the model's bodies, and between them and the obstacles, at a state, and
+    where (``physics.contact.Contact.clearance``): computed whether contact acts or not (a clash report).
+    None when the model has no bodies."""
+    from .contact import Contact, ContactSettings
+    from .system import contact_bodies_of
+
+    bodies = contact_bodies_of(model)
+    if bodies is None:
+        return None
+    x = initial_position(model, state) if isinstance(state, State) else np.asarray(state, float)
+    if model.framed and x.shape[0] == model.node_count:
+        x = np.vstack([x, model.edge_director0])
+    c = Contact(model, bodies, supports.obstacles, model.contact or ContactSettings())
+    return c.clearance(x.reshape(-1, 3))
+

@@ -87,6 +87,8 @@ class Supports:
     guide_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     guide_point: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     guide_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    obstacles: tuple = ()
+    """Rigid contact partners (physics.contact.Obstacle: plane, cylinder, box) the bodies touch."""
 
     @classmethod
     def free(cls, model: Model) -> "Supports":
@@ -108,6 +110,10 @@ class Supports:
     @property
     def guide_count(self) -> int:
         return int(self.guide_nodes.shape[0])
+
+    def with_obstacles(self, *obstacles) -> "Supports":
+        """Supports with further rigid obstacles (physics.contact.Obstacle)."""
+        return replace(self, obstacles=tuple(self.obstacles) + tuple(obstacles))
 
     def guided(self, nodes, normal, point, stiffness) -> "Supports":
         """Supports with extra plane guides (see physics.terms.guides)."""

@@ -352,6 +352,7 @@ class System:
         self.f_ext = loads.external(model)
         if rows > n:
             self.f_ext = np.vstack([self.f_ext, np.zeros((rows - n, 3))])
+        self.contact = _contact_term(model, supports, self.f_ext)
         self._scatter_nodes = np.concatenate([t.nodes.ravel() for t in terms]) if terms else np.zeros(0, np.int64)
         # operator form: y = B x stacks every term's strain-like vectors; forces = -B^T g(y)
         if terms:
@@ -375,6 +376,8 @@ class System:
 
     def internal_energy(self, x: np.ndarray) -> float:
         e = self.framed.energy(x) if self.framed is not None else 0.0
+        if self.contact is not None:
+            e += self.contact.energy(np.asarray(x).reshape(-1, 3))
         if not self.terms:
             return e
         y = self._B @ x
@@ -409,6 +412,11 @@ class System:
             keep = dofs >= 0
             scale = max(scale, float(np.abs(g[keep]).max()))
             f = f - np.bincount(dofs[keep], weights=g[keep], minlength=f.size).reshape(f.shape)
+        if self.contact is not None:
+            g, _, fmax = self.contact.derivatives(np.asarray(x).reshape(-1, 3), hessian=False)
+            if fmax:
+                scale = max(scale, fmax)
+                f = f - g.reshape(f.shape)
         return f, scale
 
     def forces_by_elements(self, x: np.ndarray) -> np.ndarray:
@@ -571,7 +579,26 @@ class System:
         np.copyto(data, asm.base)
         for g, slots, vals in asm.steps:
             np.add.at(data, slots, self._changing_values(g, x, geometric) if vals is None else vals)
-        return pat.csc.matrix(data[: pat.nnz])
+        H = pat.csc.matrix(data[: pat.nnz])
+        if self.contact is not None:
+            _, (r, c, v), fmax = self.contact.derivatives(np.asarray(x).reshape(-1, 3))
+            if v.size:
+                r, c = dof_index[r], dof_index[c]
+                keep = (r >= 0) & (c >= 0)
+                H = H + sp.csc_matrix((v[keep], (r[keep], c[keep])), shape=H.shape)
+        return H
+
+    def max_step(self, x0: np.ndarray, x1: np.ndarray) -> float:
+        """The fraction of the straight path from x0 to x1 that bodies travel without closing a gap below a
+        tenth of its start (1 without contact; physics.contact.Contact.max_step)."""
+        if self.contact is None:
+            return 1.0
+        return self.contact.max_step(np.asarray(x0).reshape(-1, 3), np.asarray(x1).reshape(-1, 3))
+
+    def crosses(self, x0: np.ndarray, x1: np.ndarray) -> bool:
+        """Whether the straight path from x0 to x1 may bring two bodies (or a body and an obstacle) into
+        contact beyond the barrier's reach: a step the line search must not take."""
+        return self.contact is not None and self.max_step(x0, x1) < 1.0
 
     # ------------------------------------------------------------ coordinates
     def advance(self, x: np.ndarray, free: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -760,3 +787,37 @@ def _framed_rods(model: Model, supports: Supports) -> tuple[FramedRods, np.ndarr
                       np.concatenate(EI), np.concatenate(GJ), np.concatenate(rest), np.concatenate(gt),
                       np.concatenate(gd), middle2=middle2)
     return term, hinges, framed_clamps
+
+
+_BODIES: "weakref.WeakKeyDictionary[Model, object]" = weakref.WeakKeyDictionary()
+
+
+def contact_bodies_of(model: Model):
+    """The model's contact bodies (physics.contact.contact_bodies), built once per model."""
+    from .contact import ContactSettings, contact_bodies
+
+    if model not in _BODIES:
+        _BODIES[model] = contact_bodies(model, model.contact or ContactSettings())
+    return _BODIES[model]
+
+
+def _contact_term(model: Model, supports: Supports, f_ext: np.ndarray):
+    """The contact term of a scene whose contact is enabled and that has bodies, else None."""
+    settings = model.contact
+    if settings is None or not settings.enabled:
+        return None
+    bodies = contact_bodies_of(model)
+    if bodies is None:
+        return None
+    from .contact import Contact
+
+    # the force scale the barrier stiffness is set from: the applied forces and the bodies' bending forces
+    scale = float(np.abs(f_ext).max()) if f_ext.size else 0.0
+    weight = float(model.node_mass.max()) * 9.81 if model.node_count else 0.0
+    on_rod = model.bar_rod >= 0
+    bend = 0.0
+    if model.rod_count and on_rod.any():
+        seg = float(np.median(model.bar_rest_length[on_rod]))
+        bend = float(np.median(model.rod_stiffness[:, 0])) / seg ** 2
+    return Contact(model, bodies, supports.obstacles, settings, force_scale=max(scale, weight, bend, 1e-9))
+

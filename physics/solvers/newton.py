@@ -74,6 +74,8 @@ def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, backend: str
     if not np.any(xt != x) or prob.free_count == 0:
         return xt
     out = harmonic_spread(system, prob, x, xt)
+    if system.crosses(x, out):
+        out = xt
     H = system.hessian(x, prob.dof_index)
     lu, _, _ = _shifted_factor(H, 0.0, backend)
     if lu is None:
@@ -88,7 +90,7 @@ def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, backend: str
         for beta in betas:
             cand = system.advance(out, free, beta * d)
             E = system.energy(cand)
-            if np.isfinite(E) and E < best_E:
+            if np.isfinite(E) and E < best_E and not system.crosses(out, cand):
                 best, best_E, improved = cand, E, True
         if not improved:
             break
@@ -123,7 +125,7 @@ def _corrected_search(system: System, xf: np.ndarray, free: np.ndarray, dx: np.n
         bound = E0 - 1e-4 * alpha * slope + tol_E
         for xn in candidates:
             E1 = system.energy(xn)
-            if np.isfinite(E1) and E1 <= bound:
+            if np.isfinite(E1) and E1 <= bound and not system.crosses(xf.reshape(shape), xn):
                 return xn, E1, alpha
         alpha *= 0.5
     return None, E0, 0.0
@@ -161,7 +163,7 @@ def _escape(system: System, prob, x: np.ndarray, H: sp.csr_matrix, span: float, 
         for a in span * 2.0 ** -np.arange(2, 30):
             xn = system.advance(x, free, sign * a * v)
             E = system.energy(xn)
-            if E < best_E:
+            if E < best_E and not system.crosses(x, xn):
                 best, best_E = xn, E
     return best
 
@@ -238,6 +240,9 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         big = float(np.abs(dx).max())
         if big > step_cap:
             dx *= step_cap / big
+        if system.contact is not None:
+            # never further than continuous collision detection allows (IPC's filtered line search)
+            dx *= system.max_step(x, system.advance(x, free, dx))
         slope = float(r @ dx)
         E0 = system.energy(x)
         tol_E = 1e-12 * (abs(system.internal_energy(x)) + abs(float(np.vdot(system.f_ext, x)))) + 1e-300
@@ -331,6 +336,15 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
                   and system.internal_energy(x0) <= 1e-9 * float(np.abs(f_new - f_old).sum()) * span)
     step_cap = 0.25 * span
 
+    if system.contact is not None:
+        clash = system.contact.clearance(x0.reshape(-1, 3), search=0.0)
+        if clash["gap"] <= 0:
+            reason = (f"failed: contact needs bodies apart at the start, but {clash['rods'][0]} and "
+                      f"{clash['rods'][1]} overlap by {-clash['gap'] * 1e3:.3g} mm at "
+                      f"({', '.join(f'{c:.4g}' for c in clash['point'])}) m; separate them or switch contact off")
+            report = Report(solver="newton", converged=False, reason=reason, iterations=0, residual=float("nan"),
+                            wall_s=clock.elapsed, history={"residual": np.zeros(0)}, increments=0)
+            return final_state(model, x0), report
     softened = _softened_systems(model, system.supports, loads, settings)
     softs = 0
     hist: list[float] = []
@@ -353,7 +367,15 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             xt = _predictor(system, prob, x, xt, settings.linear_solver)
         system.f_ext = f_old + s_try * (f_new - f_old) if ramp_loads else f_new
         fast = replace(settings, max_iter=min(settings.max_iter, settings.fast_fail_iter)) if softened else settings
-        ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap, moving)
+        if system.contact is not None and system.crosses(x, xt):
+            # the predicted start would carry bodies into each other: move the supports alone
+            xt = x.copy()
+            xt[fixed] = start + s_try * (end - start)
+        if system.contact is not None and system.crosses(x, xt):
+            ok, xn, its, res, why, stable = (False, x, 0, float("nan"), "the prescribed motion of the increment "
+                                             "would carry bodies into each other (contact)", None)
+        else:
+            ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap, moving)
         iterations += its
         for soft in softened if not ok else ():
             # axial-stiffness continuation: solve with soft bars, then stiffen back in steps

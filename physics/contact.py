@@ -1,0 +1,762 @@
+"""Contact between solid bodies: a barrier on the gap, continuous collision checks, clearance.
+
+Every rod is a solid. A rod of round (or near-square) section is a **tube**
+of diameter ``d`` (its section's extent across the first axis, 2 c) around
+its centreline; a framed strip of width ``b`` and thickness ``t`` is a
+**ribbon**, represented by ``fibres`` lines across its width (offsets along
+the width axis d2 = tangent x d1, the outer ones at +-(b - t) / 2), each a
+tube of diameter ``t``: two ribbons stacked face to face sit ``t`` apart, a
+ribbon on the ground ``t / 2`` above it. Bars and cables are not bodies.
+Rigid obstacles (``Obstacle``: plane, cylinder, box) touch the bodies'
+vertices.
+
+Contact is an energy (Incremental Potential Contact, Li et al. 2020, with
+thickness as an offset of the distance as in C-IPC, Li et al. 2021): for
+every pair of body segments, and of a body vertex and an obstacle, with gap
+``g = distance - (r_a + r_b)`` below the activation distance ``g_hat``::
+
+    b(g) = -kappa (g - g_hat)^2 ln(g / g_hat)        (0 < g < g_hat; 0 beyond)
+
+which is exactly zero beyond ``g_hat``, C2 at it, and infinite as the gap
+closes, so a state the line search accepts never interpenetrates. The
+distance of two segments is the minimum over their parameters (s, t); its
+gradient is exact by the envelope theorem, and its Hessian is the exact
+``F_xx - F_xu F_uu^-1 F_ux`` of that minimum over the parameters that are
+not clamped (a point-point, point-segment or segment-segment distance).
+Each pair's Hessian is projected to positive semi-definite (as IPC does) so
+that contact never makes Newton's matrix indefinite.
+
+The step filter (``max_step``) is additive continuous collision detection
+(Li et al. 2021, ACCD): along the straight path of every vertex from one
+state to the next, a pair's distance changes no faster than the sum of its
+vertices' largest displacements, so advancing by ``(g - g_min) / l_p`` at a
+time can never cross; a line search started at that fraction never lets
+bodies pass through each other.
+
+Ribbon vertices depend on the twist of their frame edge: their Jacobian is
+taken at the current frame (the time-parallel frame of ``physics.terms.rods``
+makes it exact to first order), and the Hessian through it is Gauss-Newton
+(``J^T H J``). The broad phase is a k-d tree on segment centres
+(``scipy.spatial.cKDTree``), so the work follows the pairs that come near.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+OBSTACLE_KINDS = ("plane", "cylinder", "box")
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """A rigid, fixed contact partner.
+
+    kind: "plane" (``point`` on it, unit ``normal`` towards the free side), "cylinder" (infinite: ``point``
+    on its axis, unit ``normal`` along the axis, ``radius``), or "box" (``point`` its centre,
+    ``half_size`` (3,) along its ``axes``, rows of a (3, 3) rotation; the world axes by default).
+    """
+
+    kind: str
+    point: np.ndarray
+    normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    radius: float = 0.0
+    half_size: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    axes: np.ndarray = field(default_factory=lambda: np.eye(3))
+    name: str = "obstacle"
+
+    def __post_init__(self) -> None:
+        if self.kind not in OBSTACLE_KINDS:
+            raise ValueError(f"obstacle {self.name!r}: kind must be one of {', '.join(OBSTACLE_KINDS)}, got "
+                             f"{self.kind!r}")
+        object.__setattr__(self, "point", np.asarray(self.point, float).reshape(3))
+        n = np.asarray(self.normal, float).reshape(3)
+        size = float(np.linalg.norm(n))
+        if not (np.isfinite(size) and size > 0):
+            raise ValueError(f"obstacle {self.name!r}: its normal (axis) must be a non-zero vector")
+        object.__setattr__(self, "normal", n / size)
+        object.__setattr__(self, "half_size", np.asarray(self.half_size, float).reshape(3))
+        object.__setattr__(self, "axes", np.asarray(self.axes, float).reshape(3, 3))
+        if self.kind == "cylinder" and not self.radius > 0:
+            raise ValueError(f"obstacle {self.name!r}: a cylinder needs a positive radius, got {self.radius}")
+        if self.kind == "box" and not np.all(self.half_size > 0):
+            raise ValueError(f"obstacle {self.name!r}: a box needs positive half sizes, got {self.half_size}")
+
+    def signed_distance(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(s (v,), grad (v, 3), hess (v, 3, 3)): signed distance of points p (v, 3) [m] from the surface
+        (negative inside), its gradient and Hessian."""
+        v = p.shape[0]
+        hess = np.zeros((v, 3, 3))
+        if self.kind == "plane":
+            s = (p - self.point) @ self.normal
+            return s, np.broadcast_to(self.normal, (v, 3)).copy(), hess
+        if self.kind == "cylinder":
+            q = p - self.point
+            a = self.normal
+            r = q - np.outer(q @ a, a)
+            rho = np.sqrt(np.einsum("ij,ij->i", r, r))
+            rho = np.maximum(rho, 1e-300)
+            u = r / rho[:, None]
+            hess = (np.eye(3) - np.outer(a, a))[None] - u[:, :, None] * u[:, None, :]
+            return rho - self.radius, u, hess / rho[:, None, None]
+        A = self.axes
+        q = (p - self.point) @ A.T
+        excess = np.abs(q) - self.half_size
+        outside = np.any(excess > 0, axis=1)
+        w = np.sign(q) * np.maximum(excess, 0.0)
+        dist_out = np.sqrt(np.einsum("ij,ij->i", w, w))
+        k = np.argmax(excess, axis=1)
+        s = np.where(outside, dist_out, excess[np.arange(v), k])
+        g_local = np.zeros((v, 3))
+        safe = np.maximum(dist_out, 1e-300)
+        g_local[outside] = w[outside] / safe[outside, None]
+        inside = ~outside
+        g_local[inside, k[inside]] = np.sign(q[inside, k[inside]])
+        act = (excess > 0).astype(float)
+        h_local = (act[:, :, None] * np.eye(3)[None] - g_local[:, :, None] * g_local[:, None, :]) / safe[:, None, None]
+        h_local[inside] = 0.0
+        return s, g_local @ A, np.einsum("ai,vab,bj->vij", A, h_local, A)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactBodies:
+    """The bodies of a model as contact primitives (built by ``contact_bodies``; frozen arrays).
+
+    Segments: ``segment_nodes`` (s, 2) nodes a, b; ``segment_edge`` (s,) frame edge whose director moves the
+    segment (-1 for tubes); ``segment_offset`` (s,) [m] offset along the width axis d2 (0 for tubes and
+    centre fibres); ``segment_radius`` (s,) [m]; ``segment_rod`` (s,); ``segment_arc`` (s, 2) [m] the arc
+    length of its ends along its rod; ``segment_reach`` (s,) [m] the arc distance along the same rod within
+    which two segments never interact (their neighbours in the rod); ``segment_joint`` (s, j) sparse: the
+    joints (links, shared nodes, frame joints) a segment lies near, pairs sharing one are excluded.
+    Vertices for obstacles: ``vertex_segment`` (v,) and ``vertex_end`` (v,) 0 or 1.
+    """
+
+    segment_nodes: np.ndarray
+    segment_edge: np.ndarray
+    segment_offset: np.ndarray
+    segment_radius: np.ndarray
+    segment_rod: np.ndarray
+    segment_arc: np.ndarray
+    segment_reach: np.ndarray
+    segment_joint: sp.csr_matrix
+    vertex_segment: np.ndarray
+    vertex_end: np.ndarray
+    rod_body: tuple[str, ...] = ()
+    """(r,) per rod: "tube d=...", "ribbon b x t, k fibres" or "none (...)", in words."""
+
+    @property
+    def segment_count(self) -> int:
+        return int(self.segment_nodes.shape[0])
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Contact options of a scene.
+
+    enabled: contact acts (otherwise only the clearance is reported). activation: the barrier's
+    activation distance g_hat as a fraction of each pair's contact distance r_a + r_b (the largest error
+    of a contact gap). stiffness: barrier stiffness kappa [N/m]; None adapts it to the scene's force
+    scale (kappa g_hat = force scale: a contact force of that size sits at about half of g_hat).
+    fibres: lines across a ribbon's width. self_contact: a rod touches itself.
+    """
+
+    enabled: bool = True
+    activation: float = 1e-3
+    stiffness: float | None = None
+    fibres: int = 3
+    self_contact: bool = True
+
+
+def _rod_arc(P: np.ndarray, nodes: np.ndarray, closed: bool) -> tuple[np.ndarray, float]:
+    seq = np.append(nodes, nodes[0]) if closed else nodes
+    L = np.linalg.norm(np.diff(P[seq], axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(L)]), float(L.sum())
+
+
+def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBodies | None:
+    """The contact primitives of a model's rods (None when no rod is a body)."""
+    settings = settings or ContactSettings()
+    P = model.node_position0
+    thickness = model.rod_thickness
+    width = model.rod_width
+    framed = model.rod_framed
+    edge_of = {}
+    if model.edge_nodes is not None and model.edge_nodes.size:
+        for e, (a, b) in enumerate(model.edge_nodes):  # build-time only: one pass over the edges
+            edge_of[(int(a), int(b))] = e
+    blocks, words = [], []
+    for r, nodes in enumerate(model.rod_node_list):
+        closed = bool(model.rod_closed[r])
+        arc, length = _rod_arc(P, nodes, closed)
+        seq = np.append(nodes, nodes[0]) if closed else nodes
+        a, b = seq[:-1], seq[1:]
+        k = a.size
+        t, w = float(thickness[r]), float(width[r])
+        ribbon = bool(framed[r]) and w > 1.5 * t
+        if ribbon:
+            f = max(1, int(settings.fibres))
+            offsets = np.linspace(-(w - t) / 2, (w - t) / 2, f) if f > 1 else np.zeros(1)
+            edges = np.array([edge_of.get((int(i), int(j)), -1) for i, j in zip(a, b)], np.int64)
+            radius = t / 2
+            words.append(f"ribbon {w * 1e3:.4g} x {t * 1e3:.4g} mm ({f} fibre{'s' if f != 1 else ''})")
+        else:
+            offsets = np.zeros(1)
+            edges = np.full(k, -1, np.int64)
+            radius = t / 2
+            words.append(f"tube d = {t * 1e3:.4g} mm")
+        reach = max(np.pi * max(2 * radius, w if ribbon else 0.0), 1e-12)
+        for o in offsets:
+            blocks.append(dict(nodes=np.column_stack([a, b]), edge=edges if ribbon else np.full(k, -1, np.int64),
+                               offset=np.full(k, o), radius=np.full(k, radius), rod=np.full(k, r, np.int64),
+                               arc=np.column_stack([arc[:-1], arc[1:]]), reach=np.full(k, reach),
+                               length=np.full(k, length), closed=np.full(k, closed)))
+    if not blocks:
+        return None
+    cat = {key: np.concatenate([bl[key] for bl in blocks]) for key in blocks[0]}
+    seg_nodes = cat["nodes"]
+    s = seg_nodes.shape[0]
+    # joints: nodes shared by two rods' segments, links and frame joints (their node pairs)
+    pairs = [model.link_nodes[model.link_active]] if model.link_count else []
+    if model.joint_nodes is not None and model.joint_count:
+        pairs.append(model.joint_nodes[model.joint_active][:, 1:3])
+    joint_nodes = np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)
+    # a shared node is a joint with itself
+    node_rods = np.zeros(model.node_count, np.int64)
+    np.add.at(node_rods, np.unique(np.column_stack([seg_nodes.ravel(), np.repeat(cat["rod"], 2)]), axis=0)[:, 0], 1)
+    shared = np.flatnonzero(node_rods > 1)
+    joint_nodes = np.vstack([joint_nodes, np.column_stack([shared, shared])])
+    S = _near_joints(seg_nodes, cat, joint_nodes, model.node_count)
+    verts = _unique_vertices(seg_nodes, cat["edge"], cat["offset"])
+    return ContactBodies(segment_nodes=seg_nodes, segment_edge=cat["edge"], segment_offset=cat["offset"],
+                         segment_radius=cat["radius"], segment_rod=cat["rod"], segment_arc=cat["arc"],
+                         segment_reach=cat["reach"], segment_joint=S, vertex_segment=verts[0],
+                         vertex_end=verts[1], rod_body=tuple(words))
+
+
+def _near_joints(seg_nodes, cat, joint_nodes, n) -> sp.csr_matrix:
+    """(s, j) incidence: segment lies within its reach (arc length) of joint j's node on its own rod."""
+    s = seg_nodes.shape[0]
+    if not joint_nodes.size:
+        return sp.csr_matrix((s, 0))
+    j = joint_nodes.shape[0]
+    # every segment touching a joint node, then its arc neighbourhood on the same rod
+    rows, cols = [], []
+    node_joint = sp.csr_matrix((np.ones(2 * j), (joint_nodes.ravel(), np.repeat(np.arange(j), 2))), shape=(n, j))
+    node_joint.data[:] = 1.0
+    touch = (sp.csr_matrix((np.ones(s), (np.arange(s), seg_nodes[:, 0])), shape=(s, n))
+             + sp.csr_matrix((np.ones(s), (np.arange(s), seg_nodes[:, 1])), shape=(s, n))) @ node_joint
+    touch = touch.tocoo()
+    seg_t, joint_t = touch.row, touch.col
+    if not seg_t.size:
+        return sp.csr_matrix((s, j))
+    # the arc position of the joint on the touching segment's rod: the end it touches
+    ends = cat["arc"][seg_t]
+    a_node = seg_nodes[seg_t, 0]
+    at_a = (a_node == joint_nodes[joint_t, 0]) | (a_node == joint_nodes[joint_t, 1])
+    centre = np.where(at_a, ends[:, 0], ends[:, 1])
+    rod = cat["rod"][seg_t]
+    # segments of the same rod within reach of that arc position: one sorted key, rods far apart on it
+    order = np.lexsort((cat["arc"][:, 0], cat["rod"]))
+    rods_sorted = cat["rod"][order]
+    arc_sorted = cat["arc"][order]
+    reach = cat["reach"][seg_t]
+    stride = 2.0 * float(cat["arc"].max() + cat["reach"].max()) + 1.0
+    lo = np.searchsorted(rods_sorted * stride + arc_sorted[:, 1], rod * stride + centre - reach, side="left")
+    hi = np.searchsorted(rods_sorted * stride + arc_sorted[:, 0], rod * stride + centre + reach, side="right")
+    counts = np.maximum(hi - lo, 0)
+    idx = np.repeat(lo, counts) + (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts))
+    rows.append(order[idx])
+    cols.append(np.repeat(joint_t, counts))
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    M = sp.csr_matrix((np.ones(r.size), (r, c)), shape=(s, j))
+    M.data[:] = 1.0
+    return M
+
+
+def _unique_vertices(seg_nodes, seg_edge, seg_offset):
+    """(segment, end) of one representative per distinct vertex: a tube node once, a ribbon fibre's end
+    on each of its segments (each segment's end carries its own director's offset)."""
+    s = seg_nodes.shape[0]
+    seg = np.repeat(np.arange(s), 2)
+    end = np.tile([0, 1], s)
+    node = seg_nodes.ravel()
+    tube = np.repeat((seg_edge < 0) & (seg_offset == 0), 2)
+    key = np.where(tube, node, -1 - np.arange(2 * s))
+    _, first = np.unique(key, return_index=True)
+    first = np.sort(first)
+    return seg[first], end[first]
+
+
+# ---------------------------------------------------------------- geometry of the primitives
+def _cross_matrix(v: np.ndarray) -> np.ndarray:
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+class _Frame:
+    """Segment end points of the bodies at coordinates X and their Jacobians (s, 2, 3, 7)."""
+
+    def __init__(self, bodies: ContactBodies, X: np.ndarray, n: int, edge_rest_length, jacobian: bool = True):
+        a, b = bodies.segment_nodes[:, 0], bodies.segment_nodes[:, 1]
+        pa, pb = X[a], X[b]
+        off = bodies.segment_offset
+        ribbon = bodies.segment_edge >= 0
+        self.ends = np.stack([pa, pb], axis=1)
+        self.J = None
+        if not ribbon.any():
+            if jacobian:
+                J = np.zeros((a.size, 2, 3, 7))
+                J[:, 0, :, 0:3] = np.eye(3)
+                J[:, 1, :, 3:6] = np.eye(3)
+                self.J = J
+            return
+        e = bodies.segment_edge[ribbon]
+        d1 = X[n + e]
+        edge = pb[ribbon] - pa[ribbon]
+        length = np.sqrt(np.einsum("ij,ij->i", edge, edge))
+        t = edge / length[:, None]
+        d2 = np.cross(t, d1)
+        o = off[ribbon]
+        shift = o[:, None] * d2
+        self.ends[ribbon] += shift[:, None, :]
+        if not jacobian:
+            return
+        J = np.zeros((a.size, 2, 3, 7))
+        J[:, 0, :, 0:3] = np.eye(3)
+        J[:, 1, :, 3:6] = np.eye(3)
+        # d(d2) = dt x d1 = -[d1]x P_t (dxb - dxa) / |e|;  d(d2)/d(turn) = -d1 / l_rest
+        P_t = np.eye(3)[None] - t[:, :, None] * t[:, None, :]
+        K = -(o / length)[:, None, None] * (_cross_matrix(d1) @ P_t)
+        dturn = -(o / edge_rest_length[e])[:, None] * d1
+        for end in (0, 1):
+            J[ribbon, end, :, 0:3] -= K
+            J[ribbon, end, :, 3:6] += K
+            J[ribbon, end, :, 6] = dturn
+        self.J = J
+
+
+def _segment_dofs(bodies: ContactBodies, n: int) -> np.ndarray:
+    """(s, 7) flat coordinate indices of each segment's stencil: node a, node b, its director's turn."""
+    a, b = bodies.segment_nodes[:, 0], bodies.segment_nodes[:, 1]
+    e = bodies.segment_edge
+    dofs = np.column_stack([3 * a, 3 * a + 1, 3 * a + 2, 3 * b, 3 * b + 1, 3 * b + 2,
+                            np.where(e >= 0, 3 * (n + e), -1)])
+    return dofs
+
+
+def segment_distance(p0, p1, q0, q1):
+    """Closest points of segments p0-p1 and q0-q1 (each (k, 3)): (dist, s, t, free_s, free_t).
+
+    Ericson, Real-Time Collision Detection (2005), 5.1.9, vectorised. free_s / free_t: the parameter lies
+    strictly inside (0, 1) and the segments are not parallel (else it is held at its clamped value).
+    """
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a = np.einsum("ij,ij->i", d1, d1)
+    e = np.einsum("ij,ij->i", d2, d2)
+    f = np.einsum("ij,ij->i", d2, r)
+    c = np.einsum("ij,ij->i", d1, r)
+    bb = np.einsum("ij,ij->i", d1, d2)
+    denom = a * e - bb * bb
+    parallel = denom <= 1e-10 * a * e
+    s = np.where(parallel, 0.0, np.clip((bb * f - c * e) / np.where(parallel, 1.0, denom), 0.0, 1.0))
+    t = (bb * s + f) / e
+    low, high = t < 0, t > 1
+    t = np.clip(t, 0.0, 1.0)
+    s = np.where(low, np.clip(-c / a, 0.0, 1.0), np.where(high, np.clip((bb - c) / a, 0.0, 1.0), s))
+    delta = (p0 + s[:, None] * d1) - (q0 + t[:, None] * d2)
+    dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+    free_s = (s > 0) & (s < 1) & ~parallel
+    free_t = (t > 0) & (t < 1)
+    return dist, s, t, free_s, free_t, delta
+
+
+def _distance_derivatives(p0, p1, q0, q1):
+    """(dist (k,), grad (k, 12), hess (k, 12, 12)) of the segment-segment distance over (p0, p1, q0, q1).
+
+    The distance is min over (s, t) of |A(s) - B(t)|; with F = |A - B|^2 and u the parameters strictly inside
+    their range, d^2 D/dx^2 = F_xx - F_xu F_uu^-1 F_ux (the envelope of the minimum).
+    """
+    dist, s, t, fs, ft, delta = segment_distance(p0, p1, q0, q1)
+    k = s.size
+    ea, eb = p1 - p0, q1 - q0
+    w = np.column_stack([1 - s, s, -(1 - t), -t])  # delta = sum_i w_i x_i
+    I3 = np.eye(3)
+    gradD = 2.0 * (w[:, :, None] * delta[:, None, :]).reshape(k, 12)
+    Fxx = 2.0 * np.einsum("ki,kj,ab->kiajb", w, w, I3).reshape(k, 12, 12)
+    # F_xu columns: d/dx of dF/ds = 2 delta.ea and of dF/dt = -2 delta.eb
+    Fxs = 2.0 * (w[:, :, None] * ea[:, None, :] + np.array([-1.0, 1.0, 0.0, 0.0])[None, :, None] * delta[:, None, :])
+    Fxt = -2.0 * (w[:, :, None] * eb[:, None, :] + np.array([0.0, 0.0, -1.0, 1.0])[None, :, None] * delta[:, None, :])
+    Fxu = np.stack([Fxs.reshape(k, 12) * fs[:, None], Fxt.reshape(k, 12) * ft[:, None]], axis=2)  # (k, 12, 2)
+    aa = np.einsum("ij,ij->i", ea, ea)
+    bb = np.einsum("ij,ij->i", eb, eb)
+    ab = np.einsum("ij,ij->i", ea, eb)
+    Fuu = np.empty((k, 2, 2))
+    Fuu[:, 0, 0] = np.where(fs, 2 * aa, 1.0)
+    Fuu[:, 1, 1] = np.where(ft, 2 * bb, 1.0)
+    Fuu[:, 0, 1] = Fuu[:, 1, 0] = np.where(fs & ft, -2 * ab, 0.0)
+    HD = Fxx - Fxu @ np.linalg.solve(Fuu, np.transpose(Fxu, (0, 2, 1)))
+    safe = np.maximum(dist, 1e-300)
+    grad = gradD / (2 * safe[:, None])
+    hess = HD / (2 * safe[:, None, None]) - grad[:, :, None] * grad[:, None, :] / safe[:, None, None]
+    return dist, grad, hess
+
+
+def barrier(g: np.ndarray, g_hat: np.ndarray, kappa: float, order: int = 0) -> np.ndarray:
+    """IPC barrier b(g) = -kappa (g - g_hat)^2 ln(g / g_hat) for 0 < g < g_hat (0 beyond), or its
+    first (order 1) or second (order 2) derivative in g; inf (order 0) for g <= 0."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = g - g_hat
+        lg = np.log(g / g_hat)
+        if order == 0:
+            out = -kappa * x * x * lg
+            out = np.where(g <= 0, np.inf, out)
+        elif order == 1:
+            out = -kappa * (2 * x * lg + x * x / g)
+        else:
+            out = -kappa * (2 * lg + 4 * x / g - x * x / (g * g))
+    return np.where(g >= g_hat, 0.0, out)
+
+
+def _project_psd(H: np.ndarray) -> np.ndarray:
+    """Each symmetric block with its negative eigenvalues set to zero."""
+    if not H.size:
+        return H
+    w, V = np.linalg.eigh(0.5 * (H + np.transpose(H, (0, 2, 1))))
+    if np.all(w >= 0):
+        return H
+    w = np.maximum(w, 0.0)
+    return np.einsum("kij,kj,klj->kil", V, w, V)
+
+
+# ------------------------------------------------------------------------- the term
+@dataclass
+class _Pairs:
+    """Active pairs at one configuration: segment pairs (i, j) and vertex-obstacle pairs."""
+
+    seg: np.ndarray  # (p, 2)
+    gap: np.ndarray  # (p,)
+    vert: np.ndarray  # (q,) vertex index
+    obst: np.ndarray  # (q,) obstacle index
+    vgap: np.ndarray  # (q,)
+
+
+class Contact:
+    """The contact energy of a model's bodies and the obstacles of its supports (see the module docstring).
+
+    ``energy``, ``gradient`` (flat, over the coordinates X) and ``hessian`` (sparse triplets over flat
+    coordinates) at coordinates X (rows, 3); ``max_step`` the collision-free fraction of a step;
+    ``clearance`` the smallest gap and where.
+    """
+
+    def __init__(self, model, bodies: ContactBodies, obstacles: tuple = (), settings: ContactSettings | None = None,
+                 force_scale: float = 1.0):
+        self.model = model
+        self.bodies = bodies
+        self.obstacles = tuple(obstacles)
+        self.settings = settings or ContactSettings()
+        self.n = model.node_count
+        self.edge_rest_length = model.edge_rest_length if model.edge_rest_length is not None else np.zeros(0)
+        self.dofs = _segment_dofs(bodies, self.n)
+        r = bodies.segment_radius
+        self.r_max = float(r.max()) if r.size else 0.0
+        self.g_hat_rel = float(self.settings.activation)
+        self.kappa = (float(self.settings.stiffness) if self.settings.stiffness is not None
+                      else max(force_scale, 1e-12) / (self.g_hat_rel * 2 * max(self.r_max, 1e-12)))
+        self.project = True
+        """Project each pair's Hessian to positive semi-definite (off only to test the exact Hessian)."""
+        self._cache_key = None
+        self._cache = None
+
+    # ------------------------------------------------------------ pairs
+    def _candidates(self, ends: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """(p, 2) segment pairs i < j whose boxes, grown by ``reach`` (s,), overlap (and are not excluded)."""
+        from scipy.spatial import cKDTree
+
+        lo = ends.min(axis=1) - reach[:, None]
+        hi = ends.max(axis=1) + reach[:, None]
+        centre = 0.5 * (lo + hi)
+        half = 0.5 * np.sqrt(np.einsum("ij,ij->i", hi - lo, hi - lo))
+        if centre.shape[0] < 2:
+            return np.zeros((0, 2), np.int64)
+        tree = cKDTree(centre)
+        pairs = tree.query_pairs(2.0 * float(half.max()), output_type="ndarray")
+        if not pairs.size:
+            return np.zeros((0, 2), np.int64)
+        i, j = pairs[:, 0], pairs[:, 1]
+        overlap = np.all((lo[i] <= hi[j]) & (lo[j] <= hi[i]), axis=1)
+        pairs = pairs[overlap]
+        return self._exclude(pairs)
+
+    def _exclude(self, pairs: np.ndarray) -> np.ndarray:
+        b = self.bodies
+        i, j = pairs[:, 0], pairs[:, 1]
+        nodes_i, nodes_j = b.segment_nodes[i], b.segment_nodes[j]
+        share = ((nodes_i[:, :1] == nodes_j) | (nodes_i[:, 1:] == nodes_j)).any(axis=1)
+        same = b.segment_rod[i] == b.segment_rod[j]
+        ai, aj = b.segment_arc[i], b.segment_arc[j]
+        gap = np.maximum(np.maximum(ai[:, 0], aj[:, 0]) - np.minimum(ai[:, 1], aj[:, 1]), 0.0)
+        rod_len = np.array([0.0])
+        if self.model.rod_closed.any():
+            # a closed rod: the arc gap the other way round
+            length = np.zeros(self.model.rod_count)
+            np.maximum.at(length, b.segment_rod, b.segment_arc[:, 1])
+            closed = self.model.rod_closed[b.segment_rod[i]]
+            span = np.maximum(ai[:, 1], aj[:, 1]) - np.minimum(ai[:, 0], aj[:, 0])
+            gap = np.where(closed, np.minimum(gap, np.maximum(length[b.segment_rod[i]] - span, 0.0)), gap)
+        near = same & (gap <= b.segment_reach[i])
+        if not self.settings.self_contact:
+            near |= same
+        keep = ~(share | near)
+        if b.segment_joint.shape[1]:
+            S = b.segment_joint
+            joint = np.asarray(S[i].multiply(S[j]).sum(axis=1)).ravel() > 0
+            keep &= ~joint
+        del rod_len
+        return pairs[keep]
+
+    def pairs(self, X: np.ndarray) -> _Pairs:
+        """The pairs closer than their activation distance at X."""
+        key = X.tobytes() if X.size < 4096 else None
+        if key is not None and key == self._cache_key:
+            return self._cache
+        fr = _Frame(self.bodies, X, self.n, self.edge_rest_length, jacobian=False)
+        out = self._pairs_at(fr.ends)
+        if key is not None:
+            self._cache_key, self._cache = key, out
+        return out
+
+    def _pairs_at(self, ends: np.ndarray, extra: float = 0.0) -> _Pairs:
+        b = self.bodies
+        r = b.segment_radius
+        g_hat_seg = self.g_hat_rel * 2 * r
+        cand = self._candidates(ends, r + g_hat_seg + extra)
+        i, j = cand[:, 0], cand[:, 1]
+        dist, *_ = segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])
+        gap = dist - r[i] - r[j]
+        g_hat = self.g_hat_rel * (r[i] + r[j])
+        active = gap < g_hat + extra
+        verts, obst, vgap = [], [], []
+        if self.obstacles:
+            p = ends[b.vertex_segment, b.vertex_end]
+            rv = r[b.vertex_segment]
+            for k, ob in enumerate(self.obstacles):  # a handful of obstacles, each vectorised over vertices
+                s_dist, _, _ = ob.signed_distance(p)
+                g = s_dist - rv
+                hit = np.flatnonzero(g < self.g_hat_rel * 2 * rv + extra)
+                verts.append(hit)
+                obst.append(np.full(hit.size, k, np.int64))
+                vgap.append(g[hit])
+        cat = (lambda a, dt: np.concatenate(a).astype(dt) if a else np.zeros(0, dt))
+        return _Pairs(cand[active], gap[active], cat(verts, np.int64), cat(obst, np.int64), cat(vgap, float))
+
+    # ------------------------------------------------------------ energy and derivatives
+    def energy(self, X: np.ndarray) -> float:
+        pr = self.pairs(X)
+        if not pr.seg.size and not pr.vert.size:
+            return 0.0
+        r = self.bodies.segment_radius
+        e = 0.0
+        if pr.seg.size:
+            i, j = pr.seg[:, 0], pr.seg[:, 1]
+            e += float(barrier(pr.gap, self.g_hat_rel * (r[i] + r[j]), self.kappa).sum())
+        if pr.vert.size:
+            rv = r[self.bodies.vertex_segment[pr.vert]]
+            e += float(barrier(pr.vgap, self.g_hat_rel * 2 * rv, self.kappa).sum())
+        return e
+
+    def active(self, X: np.ndarray) -> bool:
+        pr = self.pairs(X)
+        return bool(pr.seg.size or pr.vert.size)
+
+    def derivatives(self, X: np.ndarray, hessian: bool = True):
+        """(gradient (rows*3,) flat, (rows, cols, values) of the Hessian's triplets or None, max force [N])."""
+        pr = self.pairs(X)
+        size = X.size
+        grad = np.zeros(size)
+        if not pr.seg.size and not pr.vert.size:
+            return grad, (None if not hessian else (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))), 0.0
+        b = self.bodies
+        fr = _Frame(b, X, self.n, self.edge_rest_length)
+        r = b.segment_radius
+        rows, cols, vals = [], [], []
+        fmax = 0.0
+        if pr.seg.size:
+            i, j = pr.seg[:, 0], pr.seg[:, 1]
+            E = fr.ends
+            dist, gd, hd = _distance_derivatives(E[i, 0], E[i, 1], E[j, 0], E[j, 1])
+            g = dist - r[i] - r[j]
+            g_hat = self.g_hat_rel * (r[i] + r[j])
+            b1 = barrier(g, g_hat, self.kappa, 1)
+            fmax = max(fmax, float(np.abs(b1).max()))
+            k = i.size
+            J = np.zeros((k, 12, 14))
+            J[:, 0:6, 0:7] = fr.J[i].reshape(k, 6, 7)
+            J[:, 6:12, 7:14] = fr.J[j].reshape(k, 6, 7)
+            dofs = np.concatenate([self.dofs[i], self.dofs[j]], axis=1)
+            gp = np.einsum("kab,ka->kb", J, b1[:, None] * gd)
+            self._scatter(grad, dofs, gp)
+            if hessian:
+                b2 = barrier(g, g_hat, self.kappa, 2)
+                Hp = b2[:, None, None] * gd[:, :, None] * gd[:, None, :] + b1[:, None, None] * hd
+                Hp = _project_psd(Hp) if self.project else Hp
+                Hq = np.einsum("kai,kab,kbj->kij", J, Hp, J)
+                self._triplets(rows, cols, vals, dofs, Hq)
+        if pr.vert.size:
+            seg, end = b.vertex_segment[pr.vert], b.vertex_end[pr.vert]
+            p = fr.ends[seg, end]
+            rv = r[seg]
+            sd = np.zeros(p.shape[0])
+            gs = np.zeros((p.shape[0], 3))
+            hs = np.zeros((p.shape[0], 3, 3))
+            for k_ob, ob in enumerate(self.obstacles):
+                m = pr.obst == k_ob
+                if m.any():
+                    sd[m], gs[m], hs[m] = ob.signed_distance(p[m])
+            g = sd - rv
+            g_hat = self.g_hat_rel * 2 * rv
+            b1 = barrier(g, g_hat, self.kappa, 1)
+            fmax = max(fmax, float(np.abs(b1).max()))
+            J = fr.J[seg, end]  # (q, 3, 7)
+            dofs = self.dofs[seg]
+            self._scatter(grad, dofs, np.einsum("kab,ka->kb", J, b1[:, None] * gs))
+            if hessian:
+                b2 = barrier(g, g_hat, self.kappa, 2)
+                Hp = b2[:, None, None] * gs[:, :, None] * gs[:, None, :] + b1[:, None, None] * hs
+                Hp = _project_psd(Hp) if self.project else Hp
+                self._triplets(rows, cols, vals, dofs, np.einsum("kai,kab,kbj->kij", J, Hp, J))
+        if not hessian:
+            return grad, None, fmax
+        cat = (lambda a, dt: np.concatenate(a).astype(dt) if a else np.zeros(0, dt))
+        return grad, (cat(rows, np.int64), cat(cols, np.int64), cat(vals, float)), fmax
+
+    @staticmethod
+    def _scatter(grad: np.ndarray, dofs: np.ndarray, values: np.ndarray) -> None:
+        keep = dofs >= 0
+        grad += np.bincount(dofs[keep], weights=values[keep], minlength=grad.size)
+
+    @staticmethod
+    def _triplets(rows, cols, vals, dofs, H):
+        p = dofs.shape[1]
+        r = np.repeat(dofs, p, axis=1).ravel()
+        c = np.tile(dofs, (1, p)).ravel()
+        v = H.ravel()
+        keep = (r >= 0) & (c >= 0)
+        rows.append(r[keep])
+        cols.append(c[keep])
+        vals.append(v[keep])
+
+    # ------------------------------------------------------------ continuous collision detection
+    def max_step(self, X0: np.ndarray, X1: np.ndarray, keep: float = 0.1) -> float:
+        """The largest fraction in [0, 1] of the straight path from X0 to X1 along which no gap closes
+        below ``keep`` times its value at X0 (additive CCD; conservative)."""
+        b = self.bodies
+        V0 = _Frame(b, X0, self.n, self.edge_rest_length, jacobian=False).ends
+        V1 = _Frame(b, X1, self.n, self.edge_rest_length, jacobian=False).ends
+        D = V1 - V0
+        move = np.sqrt(np.einsum("ijk,ijk->ij", D, D)).max(axis=1)  # (s,) largest end displacement
+        if not np.any(move > 0):
+            return 1.0
+        r = b.segment_radius
+        alpha = 1.0
+        cand = self._candidates(np.concatenate([V0, V1], axis=1), r + self.g_hat_rel * 2 * r)
+        if cand.size:
+            i, j = cand[:, 0], cand[:, 1]
+            lp = move[i] + move[j]
+            rs = r[i] + r[j]
+
+            def gap_at(t, sel):
+                ii, jj = i[sel], j[sel]
+                Ei, Ej = (V0[ii] + t[sel][:, None, None] * D[ii]), (V0[jj] + t[sel][:, None, None] * D[jj])
+                return segment_distance(Ei[:, 0], Ei[:, 1], Ej[:, 0], Ej[:, 1])[0] - rs[sel]
+
+            alpha = min(alpha, _accd(gap_at, lp, keep, i.size))
+        if self.obstacles:
+            p0 = V0[b.vertex_segment, b.vertex_end]
+            dp = D[b.vertex_segment, b.vertex_end]
+            lp = np.sqrt(np.einsum("ij,ij->i", dp, dp))
+            rv = r[b.vertex_segment]
+            for ob in self.obstacles:
+                g0 = ob.signed_distance(p0)[0] - rv
+                near = np.flatnonzero(g0 < lp + 2 * self.g_hat_rel * rv)
+                if not near.size:
+                    continue
+
+                def vgap(t, sel, ob=ob, near=near):
+                    q = p0[near[sel]] + t[sel][:, None] * dp[near[sel]]
+                    return ob.signed_distance(q)[0] - rv[near[sel]]
+
+                alpha = min(alpha, _accd(vgap, lp[near], keep, near.size))
+        return alpha
+
+    def clearance(self, X: np.ndarray, search: float | None = None) -> dict:
+        """The smallest gap between bodies (and with obstacles) at X and where: a dict with ``gap`` [m]
+        (inf when nothing is within ``search`` [m], default the largest body diameter), the two rods
+        (or the rod and the obstacle), their nodes and the point."""
+        b = self.bodies
+        ends = _Frame(b, X, self.n, self.edge_rest_length, jacobian=False).ends
+        r = b.segment_radius
+        reach = 2 * self.r_max if search is None else search
+        out = {"gap": np.inf, "where": None}
+        cand = self._candidates(ends, r + reach)
+        if cand.size:
+            i, j = cand[:, 0], cand[:, 1]
+            dist, s, t, _, _, _ = segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])
+            gap = dist - r[i] - r[j]
+            k = int(np.argmin(gap))
+            if gap[k] < out["gap"]:
+                point = 0.5 * (ends[i[k], 0] + s[k] * (ends[i[k], 1] - ends[i[k], 0])
+                               + ends[j[k], 0] + t[k] * (ends[j[k], 1] - ends[j[k], 0]))
+                names = self.model.rod_names
+                out = {"gap": float(gap[k]), "rods": (names[b.segment_rod[i[k]]], names[b.segment_rod[j[k]]]),
+                       "nodes": (b.segment_nodes[i[k]].tolist(), b.segment_nodes[j[k]].tolist()),
+                       "point": point.tolist(), "pairs_below_zero": int((gap < 0).sum())}
+        if self.obstacles:
+            p = ends[b.vertex_segment, b.vertex_end]
+            rv = r[b.vertex_segment]
+            for ob in self.obstacles:
+                g = ob.signed_distance(p)[0] - rv
+                k = int(np.argmin(g))
+                if g[k] < out["gap"]:
+                    seg = b.vertex_segment[k]
+                    out = {"gap": float(g[k]), "rods": (self.model.rod_names[b.segment_rod[seg]], ob.name),
+                           "nodes": ([int(b.segment_nodes[seg, b.vertex_end[k]])], []), "point": p[k].tolist(),
+                           "pairs_below_zero": int((g < 0).sum())}
+        return out
+
+
+def _accd(gap_at, lp: np.ndarray, keep: float, count: int, iterations: int = 50) -> float:
+    """Additive CCD over ``count`` pairs: the largest t in [0, 1] such that no pair's gap (``gap_at(t, sel)``,
+    Lipschitz in t with constant ``lp``) falls below ``keep`` times its start value."""
+    t = np.zeros(count)
+    sel_all = np.ones(count, bool)
+    g0 = gap_at(t, sel_all)
+    if np.any(g0 <= 0):
+        return 0.0
+    g_min = keep * g0
+    done = lp <= 0
+    t[done] = 1.0
+    g = g0.copy()
+    for _ in range(iterations):
+        live = ~done
+        if not live.any():
+            break
+        step = (g[live] - g_min[live]) / lp[live]
+        t_new = np.minimum(t[live] + step, 1.0)
+        t[live] = t_new
+        idx = np.flatnonzero(live)
+        finished = t_new >= 1.0
+        done[idx[finished]] = True
+        sel = np.zeros(count, bool)
+        sel[idx[~finished]] = True
+        if sel.any():
+            g[sel] = gap_at(t, sel)
+            # within a relative 1e-3 of the floor: stop advancing this pair here
+            stuck = sel & (g <= g_min * 1.001 + 1e-15)
+            done |= stuck
+    return float(t.min()) if count else 1.0

@@ -1,0 +1,194 @@
+"""Contact: bodies are solids (physics.contact), against closed forms and by finite differences."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from physics import (ContactSettings, Loads, Material, ModelBuilder, Obstacle, Section, Supports, clearance,
+                     evaluate, settings_for, solve)
+from physics.contact import barrier, segment_distance
+from physics.system import System
+
+STEEL = Material(E=210e9, density=7850.0, G=81e9)
+
+
+def _crossing(d=0.01, P=100.0, observer=None):
+    """Rod B laid across two fixed rods A1, A2 (pinned at every node), its ends held in x and y only, a
+    force P down at its middle: B rests on the two crossings and nothing else carries it vertically."""
+    sec = Section.circle(d)
+    b = ModelBuilder()
+    A1 = b.add_rod([[-0.5, -0.3, 0], [0.5, -0.3, 0]], STEEL, sec, segments=20, name="A1")
+    A2 = b.add_rod([[-0.5, 0.3, 0], [0.5, 0.3, 0]], STEEL, sec, segments=20, name="A2")
+    B = b.add_rod([[0.013, -0.5, d * 1.0005], [0.013, 0.5, d * 1.0005]], STEEL, sec, segments=40, name="B")
+    model = replace(b.finalize(), contact=ContactSettings())
+    a1, a2, nb = (model.rod_node_list[i] for i in (A1, A2, B))
+    sup = Supports.free(model).pin(np.concatenate([a1, a2])).pin(nb[0], axes="xy").pin(nb[-1], axes="xy")
+    loads = Loads.none(model).with_force(nb[len(nb) // 2], [0, 0, -P])
+    state, report = solve(model, sup, loads, None, settings_for("newton", tol=1e-12, observer=observer,
+                                                                record_every=1 if observer else 0))
+    return model, sup, loads, state, report, (np.concatenate([a1, a2]), nb)
+
+
+def test_crossing_rods_carry_the_force_through_contact_at_their_diameter():
+    seen = []
+    model, sup, loads, state, report, (a, nb) = _crossing(observer=lambda it, x, res: seen.append(np.array(x)))
+    assert report.converged, report.reason
+    res = evaluate(model, sup, loads, state)
+    P = 100.0
+    # the contact forces on B carry the whole load, and A receives it back (frictionless: normal to both)
+    assert res.contact_force[nb, 2].sum() == pytest.approx(P, rel=1e-6)
+    assert res.contact_force[a, 2].sum() == pytest.approx(-P, rel=1e-6)
+    assert np.allclose(res.contact_force[nb].sum(axis=0), -res.contact_force[a].sum(axis=0), atol=1e-9 * P)
+    # by symmetry each crossing carries half
+    left = nb[:len(nb) // 2]
+    assert res.contact_force[left, 2].sum() == pytest.approx(P / 2, rel=1e-6)
+    c = clearance(model, sup, state)
+    d = 0.01
+    assert 0 < c["gap"] <= 1e-3 * d  # the axes sit d apart, to the activation distance (1e-3 d)
+    assert set(c["rods"]) in ({"A1", "B"}, {"A2", "B"})
+    # no iterate ever interpenetrates
+    assert len(seen) > 2
+    assert min(clearance(model, sup, x)["gap"] for x in seen) > 0
+
+
+def test_without_contact_the_rod_falls_through():
+    """The same scene with contact off has no vertical support for B: it is a mechanism, no equilibrium."""
+    model, sup, loads, state, report, _ = _crossing()
+    off = replace(model, contact=None)
+    state2, report2 = solve(off, sup, loads, None, settings_for("newton", tol=1e-12, max_cutbacks=2))
+    dropped = float(state2.position[:, 2].min()) < -0.01
+    assert not report2.converged or dropped
+    assert report.converged
+
+
+@pytest.mark.parametrize("segments", [100])
+def test_heavy_strip_lifted_off_the_ground(segments):
+    """A heavy strip on rigid ground lifted by h at one end (small deflection): it leaves the ground over
+    l = (24 E I h / q)^(1/4), the lift is q l / 2 and the ground carries q l / 2 at the touchdown point."""
+    t, b_, L, h, g = 0.002, 0.02, 1.5, 0.01, 9.81
+    sec = Section.rectangle(b_, t)
+    b = ModelBuilder()
+    r = b.add_rod([[0, 0, t / 2 * (1 + 5e-4)], [L, 0, t / 2 * (1 + 5e-4)]], STEEL, sec, segments=segments,
+                  rest="straight")
+    model = replace(b.finalize(), contact=ContactSettings())
+    nodes = model.rod_node_list[r]
+    sup = Supports.free(model).with_obstacles(Obstacle("plane", [0, 0, 0], [0, 0, 1], name="ground"))
+    sup = sup.pin(nodes, axes="y").pin(nodes[0])
+    loads = Loads.none(model).with_gravity([0, 0, -g])
+    s1, r1 = solve(model, sup, loads, None, settings_for("newton", tol=1e-10))
+    assert r1.converged, r1.reason
+    lifted = sup.pin(nodes[0], position=[0, 0, s1.position[nodes[0], 2] + h])
+    s2, r2 = solve(model, lifted, loads, s1, settings_for("newton", tol=1e-10, previous_loads=loads))
+    assert r2.converged, r2.reason
+    res = evaluate(model, lifted, loads, s2)
+    EI, q = STEEL.E * sec.I, STEEL.density * sec.A * g
+    l = (24 * EI * h / q) ** 0.25
+    assert 2 * res.reactions[nodes[0], 2] / q == pytest.approx(l, rel=1e-2)
+    # the ground: the weight of the rest of the strip plus the point reaction q l / 2 at touchdown
+    fz = res.contact_force[nodes, 2]
+    x = s2.position[nodes, 0]
+    assert fz.sum() == pytest.approx(q * L - res.reactions[nodes[0], 2], rel=1e-6)
+    td = int(np.argmax(fz))
+    assert x[td] == pytest.approx(l, abs=2 * L / segments)
+    seg = L / segments
+    point = fz[max(td - 2, 0):td + 3].sum() - q * seg * (min(td + 3, len(x)) - max(td - 2, 0) - 0.5)
+    assert point == pytest.approx(q * l / 2, rel=0.1)
+    # nothing sinks into the ground, nothing lifted is touching it
+    assert clearance(model, lifted, s2)["gap"] > 0
+    assert np.all(fz[x < 0.9 * l] == 0)
+
+
+def test_segment_distance_cases():
+    """Closest points of segments: crossing, parallel overlapping, end to end, point to interior."""
+    P = np.array
+    cases = [  # p0, p1, q0, q1, distance
+        (P([0, 0, 0.]), P([1, 0, 0.]), P([0.5, -1, 1.]), P([0.5, 1, 1.]), 1.0),
+        (P([0, 0, 0.]), P([1, 0, 0.]), P([0.2, 0.3, 0.]), P([2.0, 0.3, 0.]), 0.3),
+        (P([0, 0, 0.]), P([1, 0, 0.]), P([2.0, 0, 0.]), P([3.0, 0, 0.]), 1.0),
+        (P([0, 0, 0.]), P([1, 0, 0.]), P([0.5, 0.5, 0.]), P([0.5, 2.0, 0.]), 0.5),
+    ]
+    for p0, p1, q0, q1, want in cases:
+        dist, *_ = segment_distance(p0[None], p1[None], q0[None], q1[None])
+        assert dist[0] == pytest.approx(want, rel=1e-12)
+
+
+def test_barrier_is_zero_beyond_activation_and_infinite_at_contact():
+    g_hat = np.array([1e-3])
+    assert barrier(np.array([2e-3]), g_hat, 1.0)[0] == 0.0
+    assert barrier(np.array([1e-3]), g_hat, 1.0)[0] == 0.0
+    assert barrier(np.array([0.0]), g_hat, 1.0)[0] == np.inf
+    g = np.array([4e-4])
+    h = 1e-9
+    d1 = (barrier(g + h, g_hat, 1.0) - barrier(g - h, g_hat, 1.0)) / (2 * h)
+    assert d1[0] == pytest.approx(barrier(g, g_hat, 1.0, 1)[0], rel=1e-6)
+    d2 = (barrier(g + h, g_hat, 1.0, 1) - barrier(g - h, g_hat, 1.0, 1)) / (2 * h)
+    assert d2[0] == pytest.approx(barrier(g, g_hat, 1.0, 2)[0], rel=1e-6)
+
+
+def _contact_scene():
+    """Tubes and a framed strip near each other and near a plane, a cylinder and a box, all within reach."""
+    m = Material(E=10e9, G=0.6e9, density=600.0)
+    b = ModelBuilder()
+    b.add_rod([[0, 0, 0], [1, 0, 0]], m, Section.circle(0.01), segments=8, name="a")
+    b.add_rod([[0.43, -0.5, 0.0101], [0.52, 0.5, 0.01015]], m, Section.circle(0.01), segments=7, name="b")
+    b.add_rod([[0.3, -0.2, -0.0101], [0.31, 0.2, -0.01012]], m, Section.circle(0.01), segments=5, name="c",
+              normal=[0, 0, 1])
+    b.add_rod([[0.6, -0.3, 0.0102], [0.62, 0.3, 0.0103]], m, Section.rectangle(0.05, 0.01), segments=6, name="s",
+              normal=[0.01, 0, 1])
+    model = replace(b.finalize(), contact=ContactSettings(activation=0.2))
+    sup = Supports.free(model).with_obstacles(
+        Obstacle("plane", [0, 0, -0.0152], [0, 0, 1]),
+        Obstacle("cylinder", [0.875, 0.001, -0.01505], [0, 1, 0], radius=0.01),
+        Obstacle("box", [0.1, 0.01, -0.0051 - 0.05], [0, 0, 1], half_size=[0.05, 0.05, 0.05]))
+    return model, System(model, sup, Loads.none(model))
+
+
+def _fd_columns(system, X0, free, exact_hessian: bool):
+    c = system.contact
+    c.project = not exact_hessian
+    g, (r, cc, v), _ = c.derivatives(X0)
+    H = sp.coo_matrix((v, (r, cc)), shape=(X0.size, X0.size)).tocsr()
+    h = 1e-9
+    g_err, h_err = 0.0, 0.0
+    for k in np.flatnonzero(free):
+        step = np.zeros(free.size)
+        step[k] = h
+        xp, xm = system.advance(X0, free, step[free]), system.advance(X0, free, -step[free])
+        g_err = max(g_err, abs((c.energy(xp) - c.energy(xm)) / (2 * h) - g[k]))
+        col = (c.derivatives(xp, hessian=False)[0] - c.derivatives(xm, hessian=False)[0]) / (2 * h)
+        h_err = max(h_err, float(np.abs(col[free] - H[:, k].toarray().ravel()[free]).max()))
+    return g_err / np.abs(g).max(), h_err / abs(H).max()
+
+
+def test_contact_gradient_and_hessian_by_differences():
+    model, system = _contact_scene()
+    n = model.node_count
+    X0 = np.vstack([model.node_position0, model.edge_director0])
+    pr = system.contact.pairs(X0)
+    assert pr.seg.shape[0] >= 3 and set(pr.obst.tolist()) == {0, 1, 2}  # every kind of pair is active
+    mask = np.ones(X0.shape, bool)
+    mask[n:, 1:] = False  # a director row has one degree of freedom, its turn
+    free = mask.reshape(-1)
+    g_err, _ = _fd_columns(system, X0, free, exact_hessian=True)
+    assert g_err < 1e-6
+    # the exact Hessian of tube pairs and obstacle contacts (the ribbon's is Gauss-Newton through its frame)
+    tube = np.ones(X0.shape, bool)
+    tube[n:] = False
+    strip_nodes = model.rod_node_list[model.rod_names.index("s")]
+    tube[strip_nodes] = False
+    _, h_err = _fd_columns(system, X0, tube.reshape(-1), exact_hessian=True)
+    assert h_err < 1e-6
+
+
+def test_a_contact_scene_must_start_apart():
+    model, system = _contact_scene()
+    pushed = model.node_position0.copy()
+    pushed[model.rod_node_list[1], 2] -= 0.005  # b into a
+    start = replace(model, node_position0=pushed)
+    _, report = solve(start, Supports.free(start).pin(np.arange(start.node_count)), Loads.none(start))
+    assert not report.converged
+    assert "overlap" in report.reason and "a" in report.reason and "b" in report.reason
