@@ -26,7 +26,7 @@ def test_check_passes_against_the_committed_golden(tmp_path, capsys):
 
 def test_check_fails_with_a_readable_diff(tmp_path, capsys):
     numbers = golden.read(golden.golden_path(SCENARIO))
-    numbers["stages"]["01_buckle"]["iterations"] += 1
+    numbers["stages"]["01_buckle"]["iterations"] += 4  # 7 in the golden: beyond its band of 3
     numbers["stages"]["01_buckle"]["max_reaction"] *= 1.01
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(numbers))
@@ -34,7 +34,17 @@ def test_check_fails_with_a_readable_diff(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 1
     assert "check FAILED: 2 difference(s)" in err
-    assert "01_buckle.iterations: got" in err and "01_buckle.max_reaction: got" in err
+    assert "01_buckle.iterations: got 7, golden 11 (band +-3)" in err and "01_buckle.max_reaction: got" in err
+
+
+def test_check_passes_within_the_iteration_band(tmp_path, capsys):
+    """Another machine's round-off may take a Newton step more or fewer: that is no difference."""
+    numbers = golden.read(golden.golden_path(SCENARIO))
+    numbers["stages"]["01_buckle"]["iterations"] += 3
+    near = tmp_path / "near.json"
+    near.write_text(json.dumps(numbers))
+    assert run_scenario_main([SCENARIO, "-o", str(tmp_path / "e.h5"), "--quiet", "--check", "--golden", str(near)]) == 0
+    assert "check passed" in capsys.readouterr().out
 
 
 def test_check_without_a_golden_is_refused_before_solving(tmp_path, capsys):

@@ -2,16 +2,20 @@
 
 Each bundled scenario is run through the CLI (``run_scenario_main``), with the
 ``--set`` overrides in ``OVERRIDES`` where the full scenario is too slow for the
-default test run. The key numbers and their comparison live in
-``sequencer/golden.py`` (shared with ``run-scenario --check``). Per stage we compare: converged, iterations (exact), the final
-position of a selected node (the middle node of the first rod), the reaction sums
-along x, y, z, and the extreme axial force and bending moment, against
-``tests/golden/<scenario>.json``.
+default test run (the pavilion: 20 segments per strip instead of the bundled 60,
+run once per session by the ``pavilion_fast`` fixture of conftest.py, which
+tests/test_pavilion.py reads too). The key numbers and their comparison live in
+``sequencer/golden.py`` (shared with ``run-scenario --check``). Per stage we
+compare the physics: the final position of a selected node (the middle node of
+the first rod), the extent of the final state, the reaction sums along x, y, z,
+the largest reaction, the extreme axial forces, the largest bending moment and
+the largest utilisation, against ``tests/golden/<scenario>.json``; and that the
+stage converged, in about the golden number of iterations.
 
 Tolerances (derived in ``sequencer/golden.py``): floats at relative 1e-6, with
-an absolute floor of max(1e-6, 1e3 * tol) times the stage's force scale
-(forces) or the model's span (positions), tol being the stage's solver
-tolerance.
+an absolute floor of max(1e-6, 1e3 * tol) times the run's scale of the quantity
+(its largest extent, force, moment or utilisation), tol being the stage's solver
+tolerance; iteration counts within max(3, 20 %) of the golden count.
 
 Update the goldens (explicitly, and review the diff in the commit):
 
@@ -31,14 +35,14 @@ import pytest
 import scenarios
 from sequencer.cli import run_scenario_main
 from sequencer.golden import diff, key_numbers, stage_scales
+from conftest import PAVILION_FAST
 
 SCENARIO_DIR = pathlib.Path(scenarios.__file__).parent
 GOLDEN_DIR = pathlib.Path(__file__).parent / "golden"
 UPDATE = os.environ.get("BENDFORM_UPDATE_GOLDENS") == "1"
 
-# scenario file -> --set overrides for a fast test run: the pavilion as built at 4 instead of 8
-# segments per strip segment (20 per strip; the bundled file's 40 are what the README reports)
-PAVILION_FAST = [f"geometry.rods.{k}.segments=4" for k in range(10)]
+# scenario file -> --set overrides for a fast test run (the pavilion's: see conftest.py; the bundled
+# file's 60 segments per strip are what the README reports)
 OVERRIDES: dict[str, list[str]] = {"pavilion.yaml": PAVILION_FAST}
 
 ALL = sorted(p.name for p in SCENARIO_DIR.glob("*.yaml") if not p.name.startswith("."))
@@ -54,8 +58,9 @@ def run(name: str, tmp_path) -> pathlib.Path:
 
 
 @pytest.mark.parametrize("name", ALL)
-def test_scenario_matches_golden(name, tmp_path):
-    h5 = run(name, tmp_path)
+def test_scenario_matches_golden(name, tmp_path, request):
+    # the pavilion's fast run is shared with tests/test_pavilion.py
+    h5 = request.getfixturevalue("pavilion_fast") if name == "pavilion.yaml" else run(name, tmp_path)
     got = key_numbers(h5)
     if OVERRIDES.get(name):  # run-scenario NAME --check applies them itself
         got["overrides"] = OVERRIDES[name]
@@ -75,10 +80,23 @@ def test_diff_is_readable():
                              "axial_max": 1.0, "moment_max_abs": 2.0}}}
     b = json.loads(json.dumps(a))
     assert diff(a, b) == []
-    b["stages"]["00_x"]["iterations"] = 4
+    b["stages"]["00_x"]["iterations"] = 7
     b["stages"]["00_x"]["probe_position"][2] = 1.001
     d = diff(a, b)
-    assert len(d) == 2 and "00_x.iterations: got 3, golden 4" in d[0] and "probe_position" in d[1]
+    assert len(d) == 2 and "00_x.iterations: got 3, golden 7 (band +-3)" in d[0] and "probe_position" in d[1]
+
+
+def test_iterations_are_compared_within_a_band():
+    """max(3, 20 %) of the golden count: elastica_drop's 29 against a golden 30 is round-off, a count that
+    doubles or a force-free stage that starts iterating is not."""
+    def its(n, golden):
+        a = {"stages": {"00_x": {"converged": True, "iterations": n}}}
+        return diff(a, {"stages": {"00_x": {"converged": True, "iterations": golden}}})
+
+    assert its(29, 30) == [] and its(36, 30) == [] and its(24, 30) == []
+    assert its(37, 30) and its(23, 30) and its(60, 30)
+    assert its(3, 0) == [] and its(4, 0)
+    assert its(61 + 12, 61) == [] and its(61 + 13, 61)  # the pavilion's pull-together: band 12
 
 
 def _one_stage(probe, reaction_sum=(0.0, 0.0, 10.0)):
@@ -109,6 +127,33 @@ def test_real_changes_are_still_differences():
     near = (0.0, 0.0, 1e-9)
     assert diff(_one_stage([1e-3, 0.0, 0.7836], near), exp, loose) == []
     assert diff(_one_stage([3e-3, 0.0, 0.7836], near), exp, loose) != []
+
+
+def test_a_force_free_stage_is_judged_against_the_forces_of_the_run():
+    """A stage whose forces are round-off (strips laid flat: 4e-10 N) compares them against the forces the
+    run carries elsewhere (8 N), not against themselves; a real force there is still a difference."""
+    def run_(flat_force, util=0.46):
+        return {"stages": {
+            "00_flat": {"max_reaction": flat_force, "axial_min": -flat_force, "axial_max": flat_force,
+                        "moment_max_abs": flat_force / 2, "max_utilisation": 1e-13},
+            "01_bent": {"max_reaction": 7.2, "axial_min": -8.0, "axial_max": 2.0, "moment_max_abs": 4.6,
+                        "max_utilisation": util}}}
+    scales = {"00_flat": {"tol": 1e-8, "span": 2.0}, "01_bent": {"tol": 1e-8, "span": 2.0}}
+    assert diff(run_(4e-10), run_(1.3e-8), scales) == []
+    # 1e-3 N against 8 N solved to tol 1e-8: beyond the floor 1e3 * tol * 8 N = 8e-5 N
+    d = diff(run_(1e-3), run_(1.3e-8), scales)
+    assert len(d) == 4 and all(line.startswith("00_flat.") for line in d) and "moment_max_abs" in " ".join(d)
+    # utilisation 1 % higher
+    assert diff(run_(4e-10, util=0.4646), run_(4e-10), scales) == ["01_bent.max_utilisation: got 0.4646, golden 0.46 "
+                                                                   "(rtol 1e-06, atol 4.6e-06)"]
+
+
+def test_a_key_missing_on_one_side_is_a_difference():
+    a = {"stages": {"00_x": {"converged": True, "max_utilisation": None}}}
+    assert diff(a, a) == []
+    assert diff(a, {"stages": {"00_x": {"converged": True}}}) == ["00_x.max_utilisation: not in golden"]
+    assert diff(a, {"stages": {"00_x": {"converged": True, "max_utilisation": 0.5}}}) == [
+        "00_x.max_utilisation: got None, golden 0.5"]
 
 
 def test_stage_scales_read_the_stage_tolerance_and_span(tmp_path):
