@@ -385,7 +385,9 @@ def utilisation_warnings(u: float, util: np.ndarray, model: Model, joint_util: n
         over = int(np.sum(util > 1.0))
         where = (f" at hinge {h}" + (f" of rod {model.rod_names[rod]}" if rod >= 0 else "")
                  + f" ({over} hinge{'s' if over != 1 else ''} above 1)")
-    return [f"max utilisation {u:.3g} > 1{where}: the stress exceeds the material's strength"]
+    from .tables import util_text  # enough digits that 1.003 does not print as 1
+
+    return [f"max utilisation {util_text(u)} > 1{where}: the stress exceeds the material's strength"]
 
 
 def _resume_context(loaded: LoadedScenario, out: Path) -> tuple[Context, int]:
