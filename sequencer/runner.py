@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from physics import Loads, Model, State, Supports, evaluate, linear_response, settings_for, solve
+from physics import Loads, Model, State, Supports, clearance, evaluate, linear_response, settings_for, solve
 
 from . import store
 from .actions import Context
@@ -82,6 +82,11 @@ class StageResult:
     warnings: list[str] = field(default_factory=list)
     """Sentences the user should see about a stage that still passes: a utilisation above 1, a member
     strained beyond its material's elastic range (the solver's ``Report.warnings``)."""
+    clearance: dict | None = None
+    """The smallest gap between bodies (and obstacles) in the final state and where (physics.clearance);
+    None without bodies."""
+    contact_force: np.ndarray | None = None
+    """(n, 3) [N] contact force on each node in the final state (None when contact is off)."""
 
     @property
     def passed(self) -> bool:
@@ -199,6 +204,11 @@ def check_expectations(stage: Stage, ctx: Context, r: StageResult) -> list[str]:
             if r.snapped:
                 out.append(f"{tag}): {r.snap_reason}")
             continue
+        if exp.check == "no_clash":
+            c = r.clearance
+            if c is not None and not c["gap"] >= exp.min:
+                out.append(f"{tag}): {clash_words(c)}" + (f" (allowed: {exp.min:g} m)" if exp.min else ""))
+            continue
         if exp.check == "position":
             node = ctx.resolver.node(exp.node)
             got = float(r.final_positions[node, "xyz".index(exp.axis)])
@@ -283,6 +293,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         if not rep.converged:
             break
     res = evaluate(ctx.model, ctx.supports, ctx.loads, State(position=x, director=d))
+    gap = clearance(ctx.model, ctx.supports, State(position=x, director=d))
     if converged:
         bad = _non_finite(x, res)
         if bad:  # whatever the solver said: a non-finite result is never a converged stage
@@ -310,7 +321,8 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         hinge_moment=res.hinge_moment if ctx.model.framed else None,
         hinge_utilisation=res.hinge_utilisation, clamp_moment=res.clamp_bending_moment,
         joint_moment=res.joint_moment, joint_utilisation=res.joint_utilisation,
-        snapped=snapped, snap_reason=snap_reason)
+        snapped=snapped, snap_reason=snap_reason, clearance=gap,
+        contact_force=res.contact_force if ctx.model.contact is not None and ctx.model.contact.enabled else None)
     r.frames_axial_force, r.frames_bending_moment = _frame_forces(stage, ctx0, index, N, rec, ctx.model)
     r.failures = check_expectations(stage, ctx, r) if converged else []
     if converged:
@@ -318,7 +330,22 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
                                                              res.joint_utilisation)
         if snapped:
             r.warnings.append(f"SNAPPED through: {snap_reason}")
+    if gap is not None and gap["gap"] < 0:
+        r.warnings.append(clash_words(gap) + ("" if ctx.model.contact is not None and ctx.model.contact.enabled
+                                              else " (contact is off for this scene)"))
     return r, replace(ctx, position=x, director=d)
+
+
+def clash_words(c: dict) -> str:
+    """A clearance (physics.clearance) that is negative, in words: which bodies overlap, by how much, where."""
+    if c is None or not c["gap"] < 0:
+        return "no bodies interpenetrate" + (f" (clearance {c['gap'] * 1e3:.3g} mm)" if c and np.isfinite(c["gap"])
+                                             else "")
+    a, b = c["rods"]
+    pairs = c.get("pairs_below_zero", 1)
+    where = ", ".join(f"{v:.4g}" for v in c["point"])
+    return (f"CLASH: {a} and {b} interpenetrate by {-c['gap'] * 1e3:.3g} mm at ({where}) m"
+            + (f"; {pairs} overlapping pairs of segments in all" if pairs > 1 else ""))
 
 
 SNAP_FACTOR = 5.0

@@ -49,6 +49,8 @@ identical datasets; only the ``created`` and ``wall_s`` attributes differ.
 
 from __future__ import annotations
 
+import json
+
 import contextlib
 import datetime as _dt
 import os
@@ -303,6 +305,10 @@ class RunWriter:
         a["snapped"] = int(getattr(r, "snapped", 0))  # the increment that snapped through, 0: none
         if getattr(r, "snap_reason", ""):
             a["snap_reason"] = r.snap_reason
+        c = getattr(r, "clearance", None)
+        if c is not None:  # the smallest gap between bodies [m] (inf: nothing near) and where, as JSON
+            a["min_clearance"] = float(c["gap"])
+            a["clearance"] = json.dumps({k: v for k, v in c.items() if k != "gap"})
         fr = g.create_group("frames")
         _ds(fr, "positions", r.frames_positions, compress=True)
         _ds(fr, "iteration", r.frames_iteration)
@@ -320,6 +326,8 @@ class RunWriter:
         _ds(fi, "bending_moment", r.bending_moment)
         if getattr(r, "clamp_moment", None) is not None and np.size(r.clamp_moment):
             _ds(fi, "clamp_moment", r.clamp_moment)  # (c,) [N m], in supports/clamp_nodes order
+        if getattr(r, "contact_force", None) is not None:
+            _ds(fi, "contact_force", r.contact_force)  # (n, 3) [N] force contact exerts on each node
         if getattr(r, "hinge_utilisation", None) is not None:
             _ds(fi, "hinge_utilisation", r.hinge_utilisation)  # (axial + bending stress) / strength
         if getattr(r, "joint_moment", None) is not None:  # rigid frame joints (splices of framed rods)

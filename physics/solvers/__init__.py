@@ -36,4 +36,14 @@ def solve(model, supports, loads, state=None, settings: Settings | None = None, 
     fn, cls = SOLVERS[method]
     if settings is not None and not isinstance(settings, cls):
         raise TypeError(f"solver {method!r} takes {cls.__name__}, got {type(settings).__name__}")
+    if method != "newton" and getattr(model, "contact", None) is not None:
+        # contact needs a line search filtered by collision detection: Newton's. The other solvers run the
+        # scene without it (bodies may pass through each other; physics.clearance tells)
+        from dataclasses import replace
+
+        state_out, report = fn(replace(model, contact=None), supports, loads, state, settings or cls())
+        if model.rod_count and model.contact.enabled:
+            report.warnings.append(f"contact does not act in {method} (newton only): bodies may pass through "
+                                   f"each other; the stage's clearance says whether they did")
+        return state_out, report
     return fn(model, supports, loads, state, settings or cls())

@@ -377,7 +377,8 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
         else:
             ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap, moving)
         iterations += its
-        for soft in softened if not ok else ():
+        blocked = why.startswith("the prescribed motion of the increment would carry bodies")
+        for soft in softened if not (ok or blocked) else ():
             # axial-stiffness continuation: solve with soft bars, then stiffen back in steps
             soft.f_ext = system.f_ext
             ok, xs, its, res, why, _ = _iterate(soft, prob, xt, settings, hist, iterations, step_cap, moving)
