@@ -23,12 +23,12 @@ from dataclasses import dataclass, field, replace
 from typing import Annotated, ClassVar, Literal
 
 import numpy as np
-from pydantic import AfterValidator, Field, model_validator
+from pydantic import AfterValidator, Field, StrictBool, model_validator
 
 from physics import Loads, Material, Model, Section, State, Supports, imperfection, relax
 
 from .errors import FieldError, unknown
-from .fields import Finite, Name, Pos, Selector, Strict, Vec3
+from .fields import Direction, Finite, Name, Pos, Selector, Strict, Vec3
 from .node_selectors import Resolver
 
 def _unique_axes(v: str) -> str:
@@ -39,6 +39,10 @@ def _unique_axes(v: str) -> str:
 
 Axes = Annotated[str, Field(pattern=r"^[xyz]{1,3}$"), AfterValidator(_unique_axes)]
 """Axes as letters, e.g. "xyz" (all), "z", "xy"; each letter at most once."""
+
+RIGID_BARS_PER_JOIN = 8
+"""At most this many bracing bars per pair of a rigid join (between the two nodes' rod neighbours), counted
+against the model size limit before a join by distance is built."""
 
 RIGID_JOIN_FACTOR = 10.0
 """EA of the bars that lock a rigid join, as a multiple of the stiffest rod segment at the joined nodes."""
@@ -162,6 +166,31 @@ def _check_turn(angle_deg: float, fieldname: str) -> None:
                                     f"with a move's 'turn' and 'increments'")
 
 
+IMPLIED_TURN_MAX = 179.0
+"""[deg] A clamp ``normal`` this far or farther round from the end's face normal is refused: within a degree
+of opposite, which way the end turns in one solve is a matter of rounding (as ``turn: 180`` is refused)."""
+
+
+def _check_implied_turn(t: np.ndarray, now: np.ndarray, held: np.ndarray, n: np.ndarray) -> None:
+    """Refuse a clamp normal (k, 3) opposite to the ends' face normals now (k, 3), across tangents t (k, 3)."""
+    def across(v):
+        v = v - np.einsum("ij,ij->i", v, t)[:, None] * t
+        size = np.linalg.norm(v, axis=1, keepdims=True)
+        return np.divide(v, size, out=np.zeros_like(v), where=size > 0)
+
+    cos = np.einsum("ij,ij->i", across(now), across(held))
+    bad = np.flatnonzero(cos < -math.cos(math.radians(180.0 - IMPLIED_TURN_MAX)))
+    if bad.size:
+        k = int(bad[0])
+        turn = math.degrees(math.acos(max(-1.0, min(1.0, float(cos[k])))))
+        raise FieldError("normal", f"node {int(n[k])}: the clamp normal {np.round(held[k], 6).tolist()} is opposite "
+                                   f"to the end's face normal now ({np.round(now[k], 6).tolist()}): holding it means a "
+                                   f"turn of {turn:.4g} degrees about the tangent in one solve, which is ambiguous "
+                                   f"(a frame is known only up to whole turns, as with 'turn: 180'); turn the end "
+                                   f"by less than 180 degrees per increment, e.g. with a move's 'turn' and "
+                                   f"'increments'")
+
+
 class Pin(Action):
     """Fix some or all axes of nodes where they are now (a pin, or a roller with fewer axes).
 
@@ -213,9 +242,9 @@ class Clamp(Action):
 
     action: Literal["clamp"] = "clamp"
     nodes: Selector
-    tangent: Vec3 | None = None
+    tangent: Direction | None = None
     at: Vec3 | None = None
-    normal: Vec3 | None = None
+    normal: Direction | None = None
     turn: Finite | None = None
     name: Name | None = None
 
@@ -234,6 +263,8 @@ class Clamp(Action):
              else ends["current_tangent"])
         pos = np.broadcast_to(np.asarray(self.at, float), (n.size, 3)) if self.at is not None else ctx.position[n]
         d = np.broadcast_to(np.asarray(self.normal, float), (n.size, 3)) if self.normal is not None else ends["director"]
+        if self.normal is not None:
+            _check_implied_turn(t, ends["director"], d, n)
         try:
             sup = ctx.supports.clamps(ctx.model, n, tangent=t, position=pos, normal=d if framed.any() else None)
             if self.turn is not None:
@@ -281,7 +312,7 @@ class Release(Action):
 
 
 class Rotation(Strict):
-    axis: Vec3
+    axis: Direction
     angle: Finite
     """[deg], right-hand rule about ``axis``."""
     centre: Vec3 | None = None
@@ -393,7 +424,7 @@ class SelfWeight(Action):
     """
 
     action: Literal["self_weight"] = "self_weight"
-    on: bool = True
+    on: StrictBool = True
     g: Vec3 = (0.0, 0.0, -9.81)
 
     def apply(self, ctx: Context, s: float) -> Context:
@@ -489,7 +520,23 @@ class Join(Action):
 
         n = ctx.resolver.nodes(self.nodes, "nodes")
         rod_of = _node_rod(ctx.model)
-        pairs = cKDTree(ctx.model.node_position0[n]).query_pairs(self.within, output_type="ndarray")
+        tree = cKDTree(ctx.model.node_position0[n])
+        # count the pairs before listing them: 'within: 1e5' over 3,002 nodes lists 4.5 million pairs
+        # (and once built 2.25 million links ran out of memory after six minutes)
+        from .build import max_nodes
+
+        limit = max_nodes()
+        count = (int(tree.count_neighbors(tree, self.within)) - n.size) // 2
+        per_pair = 1 + RIGID_BARS_PER_JOIN if self.type == "rigid" else 1
+        if ctx.model.node_count + count * per_pair > limit:
+            raise FieldError("within", f"{count:,} pairs of the {n.size:,} selected nodes lie within "
+                                       f"{self.within:g} m: joining them would add about {count * per_pair:,} "
+                                       f"elements ({'a link and bracing bars' if per_pair > 1 else 'a link'} "
+                                       f"per pair) to the model's {ctx.model.node_count:,} nodes, above the "
+                                       f"limit of {limit:,} nodes and elements; 'within' is for coincident "
+                                       f"or nearly coincident nodes (e.g. 0.001 m), or raise the limit with "
+                                       f"--max-nodes N")
+        pairs = tree.query_pairs(self.within, output_type="ndarray")
         pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs.reshape(0, 2)
         a, b = n[pairs[:, 0]], n[pairs[:, 1]]
         keep = rod_of[a] != rod_of[b]
@@ -499,6 +546,9 @@ class Join(Action):
 
     def apply(self, ctx: Context, s: float) -> Context:
         a, b = self._node_pairs(ctx)
+        _check_new_links(ctx.model, a, b, "a" if self.a is not None else "nodes")
+        if self.type == "rigid":
+            _check_rigid_frames(ctx.model, a, b)
         model, links = ctx.model.with_links(np.column_stack([a, b]))
         bars = np.zeros(0, np.int64)
         joints = np.zeros(0, np.int64)
@@ -511,6 +561,39 @@ class Join(Action):
             model, bars = _rigid_bars(model, ctx.position, a[~framed], b[~framed])
         return replace(ctx, model=model).with_entity(self.name, Entity("join", bars=bars, links=links,
                                                                        joints=joints))
+
+
+def _check_new_links(model: Model, a: np.ndarray, b: np.ndarray, fieldname: str) -> None:
+    """Refuse a pair of nodes joined twice (in this join or by an active earlier one): a second link
+    (and, for a rigid join, a second set of bars or frame joint) would double the joint's stiffness."""
+    new = np.sort(np.column_stack([a, b]), axis=1)
+    old = np.sort(model.link_nodes[model.link_active].reshape(-1, 2), axis=1)
+    both = np.vstack([old, new])
+    _, first, counts = np.unique(both, axis=0, return_index=True, return_counts=True)
+    twice = first[counts > 1]
+    if twice.size:
+        p, q = (int(v) for v in both[twice.min()])
+        by = "an earlier join" if np.any((old[:, 0] == p) & (old[:, 1] == q)) else "this join twice"
+        raise FieldError(fieldname, f"nodes {p} and {q} are already joined (by {by}): a second join of the same "
+                                    f"pair would add a second link and double the joint's stiffness; join each "
+                                    f"pair once (remove the earlier join by its name to change its type)")
+
+
+def _check_rigid_frames(model: Model, a: np.ndarray, b: np.ndarray) -> None:
+    """Refuse a rigid join between a rod with a material frame and one without: the unframed rod has no
+    rotation to lock to the frame, and bracing bars between nearly collinear neighbours hold nothing at first
+    order, so the joint would act as a hinge (a rod swung down 1.42 m under 0.01 N)."""
+    if not model.framed:
+        return
+    on_frame = np.zeros(model.node_count, bool)
+    on_frame[model.edge_nodes.ravel()] = True
+    mixed = np.flatnonzero(on_frame[a] != on_frame[b])
+    if mixed.size:
+        k = int(mixed[0])
+        framed, plain = (a[k], b[k]) if on_frame[a[k]] else (b[k], a[k])
+        raise FieldError("type", f"a rigid join of node {int(framed)} (on a rod with a material frame) and node "
+                                 f"{int(plain)} (on a rod without one) cannot lock their rotation: it would act as "
+                                 f"a hinge; give both rods a 'normal', or join them with type: pinned")
 
 
 def _frame_joints(model: Model, x: np.ndarray, directors: np.ndarray, a: np.ndarray, b: np.ndarray):
@@ -782,10 +865,10 @@ class Imperfection(Action):
 
     action: Literal["imperfection"] = "imperfection"
     nodes: Selector
-    direction: Vec3
+    direction: Direction
     amplitude: Finite
     shape: Literal["sine", "uniform"] = "sine"
-    each_rod: bool = False
+    each_rod: StrictBool = False
     """Apply the hint to every rod met by the selection separately (its nodes in rod order)."""
 
     @model_validator(mode="after")

@@ -12,15 +12,30 @@ import re
 from dataclasses import dataclass
 from typing import Annotated, Any, Union
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PlainValidator, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, PlainValidator, model_validator
 from pydantic_core import PydanticCustomError
 
 from .errors import suggest
+
+LENGTH_MAX = 1e5
+"""|coordinate|, |move| or |length| [m]: 100 km, far beyond any bending-active structure; beyond it,
+strains and energies overflow (a move of 1e308 m gave residual 0, strain inf, NaN reactions)."""
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Vec3 = tuple[Finite, Finite, Finite]
+def _direction(v: tuple) -> tuple:
+    """A direction as given, or rescaled to a largest component of 1 when its size would overflow or
+    underflow (|v| of [0, 0, 1e300] is inf, and a normal of that size read as "parallel to the rod")."""
+    big = max(abs(c) for c in v)
+    if big > 0 and not 1e-100 < big < 1e100:
+        return tuple(c / big for c in v)
+    return v
+
+
+Direction = Annotated[Vec3, AfterValidator(_direction)]
+"""A direction (normal, tangent, axis): only its sense counts, so any finite size is accepted."""
 Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$", max_length=64)]
 """A name: letters, digits, '_' and '-', not starting with a digit ('.' and '@' belong to selectors)."""
 
@@ -201,16 +216,49 @@ def _parse_pattern(v: dict) -> Pattern:
     return Pattern(rods.strip(), nodes, wrap, i)
 
 
+def _finite(x: float | int) -> bool:
+    """math.isfinite that is False for an integer too large for a float (instead of OverflowError)."""
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
+def _short(v: Any, n: int = 60) -> str:
+    """repr(v), cut to about n characters (a 400-digit number, a long list)."""
+    r = repr(v)
+    return r if len(r) <= n else r[: n - 20] + f"... ({len(r)} characters)"
+
+
 def _vec(v: Any, what: str) -> tuple[float, float, float]:
     if not isinstance(v, (list, tuple)) or len(v) != 3:
-        raise _err("{what} must be a list of 3 numbers, got {v!r}", what=what, v=v)
+        raise _err("{what} must be a list of 3 numbers, got {v}", what=what, v=_short(v))
+    if any(isinstance(c, bool) for c in v):
+        raise _err("{what} must be 3 numbers, got [{v}] (a boolean is not a number)", what=what,
+                   v=", ".join(str(c).lower() if isinstance(c, bool) else _short(c, 20) for c in v))
     try:
         out = tuple(float(c) for c in v)
     except (TypeError, ValueError):
-        raise _err("{what} must be 3 numbers, got {v!r}", what=what, v=v) from None
+        raise _err("{what} must be 3 numbers, got {v}", what=what, v=_short(v)) from None
+    except OverflowError:  # an integer of hundreds of digits
+        raise _err("{what} must be finite numbers, got an integer too large for a float", what=what) from None
     if not all(math.isfinite(c) for c in out):
         raise _err("{what} must be finite (no NaN or inf), got {v!r}", what=what, v=v)
+    if what == "near" and not all(abs(c) <= LENGTH_MAX for c in out):  # a distance to it must not overflow
+        raise _err("{what}: {c:g} m is outside the plausible range |value| <= {m:g} m", what=what,
+                   c=max(out, key=abs), m=LENGTH_MAX)
     return out  # type: ignore[return-value]
+
+
+def _number(x: Any) -> float | None:
+    """x as a finite float (numbers, and numeric strings as YAML 1.1 reads '1.0e308'), else None."""
+    if isinstance(x, bool) or not isinstance(x, (int, float, str)):
+        return None
+    try:
+        f = float(x)
+    except (ValueError, OverflowError):
+        return None
+    return f if math.isfinite(f) else None
 
 
 def parse_selector(v: Any, _top: bool = True):
@@ -223,10 +271,11 @@ def parse_selector(v: Any, _top: bool = True):
     if isinstance(v, dict):
         keys = set(v)
         if keys and keys <= {"near", "tol"} and "near" in keys:
-            tol = v.get("tol", 1e-3)
-            if not isinstance(tol, (int, float)) or isinstance(tol, bool) or not (math.isfinite(tol) and tol > 0):
-                raise _err("near: tol must be a positive number [m], got {t!r}", t=tol)
-            return Near(_vec(v["near"], "near"), float(tol))
+            tol = _number(v.get("tol", 1e-3))
+            if tol is None or not 0 < tol <= LENGTH_MAX:
+                raise _err("near: tol must be a number of metres, 0 < tol <= {m:g}, got {t}", m=LENGTH_MAX,
+                           t=_short(v.get("tol")))
+            return Near(_vec(v["near"], "near"), tol)
         if keys == {"box"}:
             b = v["box"]
             if not isinstance(b, (list, tuple)) or len(b) != 2:
@@ -245,7 +294,7 @@ def parse_selector(v: Any, _top: bool = True):
         if not v:
             raise PydanticCustomError("selector", "empty list of node selectors", {})
         return Many(tuple(parse_selector(x, _top=False) for x in v))
-    raise _err("expected {h}, got {v!r}", h=SELECTOR_HELP, v=v)
+    raise _err("expected {h}, got {v}", h=SELECTOR_HELP, v=_short(v))
 
 
 def _serialize_selector(s) -> Any:
@@ -270,5 +319,5 @@ def _serialize_selector(s) -> Any:
 Selector = Annotated[Union[Named, Near, Box, Many, Pattern], PlainValidator(parse_selector)]
 """A node selector (see SELECTOR_HELP)."""
 
-__all__ = ["Finite", "Pos", "NonNeg", "Vec3", "Name", "Strict", "Selector", "Named", "Near", "Box", "Many", "Pattern",
+__all__ = ["Finite", "Pos", "NonNeg", "Vec3", "Direction", "Name", "Strict", "Selector", "Named", "Near", "Box", "Many", "Pattern",
            "SELECTOR_HELP", "parse_selector", "BeforeValidator"]

@@ -21,7 +21,8 @@ from pydantic_core import PydanticCustomError
 
 from .actions import ACTIONS
 from .errors import FieldError, Issue, ScenarioError, unknown
-from .fields import Finite, Name, Named, NonNeg, Pos, Selector, Strict, Vec3
+from . import fields as _fields
+from .fields import Direction, Finite, Name, Named, NonNeg, Pos, Selector, Strict, Vec3
 from .yamlio import Overrides, apply_overrides, load_yaml, read_input
 
 
@@ -138,7 +139,7 @@ class LinearArray(Strict):
 
 class PolarArray(Strict):
     count: Annotated[int, Field(ge=1, le=10_000)]
-    axis: Vec3 = (0.0, 0.0, 1.0)
+    axis: Direction = (0.0, 0.0, 1.0)
     centre: Vec3 = (0.0, 0.0, 0.0)
     angle: Finite = 360.0
     """Total sweep [deg]: copies at angle*k/count for a full turn (360), else angle*k/(count-1)."""
@@ -158,8 +159,8 @@ class RodSpec(Strict):
     segments: Annotated[int, Field(ge=1, le=100_000)] | None = None
     max_segment_length: Pos | None = None
     rest: Literal["given", "straight"] = "given"
-    closed: bool = False
-    normal: Vec3 | None = None
+    closed: StrictBool = False
+    normal: Direction | None = None
     """The direction the section's face looks (a strip's wide face normal): the rod then carries a
     material frame, bending about two axes and twisting. Arrayed copies turn it with them."""
     array: LinearArray | None = None
@@ -358,9 +359,16 @@ class ExpectNoSnap(Strict):
     """The stage must not snap through (runner: a load increment moving far beyond its linear response)."""
 
 
+class ExpectNoClash(Strict):
+    check: Literal["no_clash"]
+    """No two bodies (and no body and obstacle) interpenetrate in the stage's final state (its clearance)."""
+    min: NonNeg = 0.0
+    """[m] the smallest clearance allowed (0: touching is fine, overlapping is not)."""
+
+
 EXPECT_TYPES = {"converged": ExpectConverged, "position": ExpectPosition, "reaction_sum": ExpectReactionSum,
                 "max_displacement": ExpectMaxDisplacement, "max_utilisation": ExpectMaxUtilisation,
-                "no_snap": ExpectNoSnap}
+                "no_snap": ExpectNoSnap, "no_clash": ExpectNoClash}
 Expectation = Annotated[Union[tuple(EXPECT_TYPES.values())], Field(discriminator="check")]  # type: ignore[valid-type]
 
 ActionSpec = Annotated[Union[tuple(ACTIONS.values())], Field(discriminator="action")]  # type: ignore[valid-type]
@@ -375,12 +383,58 @@ class Stage(Strict):
     expect: list[Expectation] = []
 
 
+class ObstacleSpec(Strict):
+    """A rigid, fixed contact partner (physics.contact.Obstacle)."""
+
+    name: Name
+    type: Literal["plane", "cylinder", "box"]
+    point: Vec3 = (0.0, 0.0, 0.0)
+    """[m] plane: a point on it; cylinder: a point on its axis; box: its centre."""
+    normal: Direction | None = None
+    """plane: the normal towards the free side (default +z)."""
+    axis: Direction | None = None
+    """cylinder: the direction of its axis (infinite length)."""
+    radius: Pos | None = None
+    """[m] cylinder radius."""
+    size: tuple[Pos, Pos, Pos] | None = None
+    """[m] box: its full extents along x, y and z."""
+
+    @model_validator(mode="after")
+    def _needs(self):
+        need = {"cylinder": ("axis", "radius"), "box": ("size",)}.get(self.type, ())
+        missing = [k for k in need if getattr(self, k) is None]
+        if missing:
+            raise PydanticCustomError("obstacle", f"a {self.type} obstacle needs {' and '.join(missing)}")
+        extra = {"plane": ("axis", "radius", "size"), "cylinder": ("normal", "size"),
+                 "box": ("normal", "axis", "radius")}[self.type]
+        given = [k for k in extra if getattr(self, k) is not None]
+        if given:
+            raise PydanticCustomError("obstacle", f"a {self.type} obstacle takes no {', '.join(given)}")
+        return self
+
+
+class ContactSpec(Strict):
+    """Contact between the rods' bodies (tubes, ribbons) and with obstacles (physics.contact)."""
+
+    enabled: StrictBool = True
+    """false: bodies pass through each other (faster); the clearance is still reported and a clash warned."""
+    activation: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False, strict=True)] = 1e-3
+    """The barrier's activation distance as a fraction of each pair's contact distance (its largest gap)."""
+    stiffness: Annotated[float, Field(gt=0.0, le=1e15, allow_inf_nan=False, strict=True)] | None = None
+    """[N/m] barrier stiffness; default: from the scene's force scale."""
+    fibres: Annotated[int, Field(ge=1, le=15, strict=True)] = 3
+    """lines across a ribbon's width that represent it."""
+    self_contact: StrictBool = True
+    obstacles: list[ObstacleSpec] = []
+
+
 class Scenario(Strict):
     name: Name
     description: str = ""
     materials: dict[Name, MaterialSpec]
     sections: dict[Name, SectionSpec]
     geometry: Geometry
+    contact: ContactSpec = ContactSpec()
     node_sets: dict[Name, Selector] = {}
     solver: SolverSpec = SolverSpec()
     recording: Recording = Recording()
@@ -475,6 +529,8 @@ def _message(err: dict) -> tuple[str, tuple]:
         msg = "must be a finite number (no NaN or inf)"
     elif kind == "bool_type":
         msg = "must be true or false (yes, no, on and off are not booleans)"
+    elif kind == "float_type" and isinstance(err.get("input"), int) and not isinstance(err.get("input"), bool):
+        msg = f"an integer of {len(str(abs(err['input'])))} digits, too large for a number (at most about 1.8e308)"
     return msg, ()
 
 
@@ -572,9 +628,8 @@ def _int_parts(path: tuple) -> tuple:
 
 
 # ------------------------------------------------- plausible magnitudes
-LENGTH_MAX = 1e5
-"""|coordinate|, |move| or |length| [m]: 100 km, far beyond any bending-active structure; beyond it,
-strains and energies overflow (a move of 1e308 m gave residual 0, strain inf, NaN reactions)."""
+LENGTH_MAX = _fields.LENGTH_MAX
+"""|coordinate|, |move| or |length| [m] (fields.LENGTH_MAX, which node selectors use too)."""
 SECTION_RANGE = (1e-6, 1e2)
 """A section dimension [m]: 1 um (a fibre) to 100 m; t = 1e308 overflows t^3 and 1e-300 underflows it."""
 RANGES: dict[str, tuple[float, float, str]] = {
@@ -593,6 +648,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "force": (0.0, 1e10, "N"),  # 1e6 tonnes
     "g": (0.0, 1e3, "m/s2"),
     "factor": (1e-6, 1e6, ""),
+    "contraction": (1e-6, 1e6, ""),  # a cable's target / current length, like set_length's factor
     "start_angle": (0.0, 1e5, "deg"),
     "end_angle": (0.0, 1e5, "deg"),
     "angle": (0.0, 1e5, "deg"),

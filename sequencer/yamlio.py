@@ -15,7 +15,8 @@ service), each refused with a ScenarioError naming the file:
   ``MAX_NODES`` (200,000) values after expanding them, so a YAML alias
   bomb (a few hundred bytes naming each level nine times) is refused
   before it is built;
-- nesting at most ``MAX_DEPTH`` (64) mappings/lists deep.
+- nesting at most ``MAX_DEPTH`` (64) mappings/lists deep;
+- no recursive alias (``&r [1, *r]``, a value that contains itself).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ MAX_INPUT_BYTES = 1 << 20
 MAX_ALIASES = 1000
 MAX_NODES = 200_000
 MAX_DEPTH = 64
+MAX_INT_DIGITS = 1000
 
 
 class LimitError(yaml.MarkedYAMLError):
@@ -108,6 +110,7 @@ class LineLoader(yaml.SafeLoader):
                                          "(an alias bomb?)", node.start_mark)
 
     def load_with_lines(self) -> tuple[Any, dict[Path_, int]]:
+        self._open: set[int] = set()
         try:
             node = self.get_single_node()
         finally:
@@ -120,6 +123,18 @@ class LineLoader(yaml.SafeLoader):
 
     def _walk(self, node, path: Path_, lines: dict) -> Any:
         self._count(node)
+        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+            if id(node) in self._open:  # an alias inside its own anchor (&r [1, *r]): an infinite value
+                raise LimitError(None, None, "a recursive alias (an anchor used inside its own value)",
+                                 node.start_mark)
+            self._open.add(id(node))
+            try:
+                return self._walk_collection(node, path, lines)
+            finally:
+                self._open.discard(id(node))
+        return self.construct_object(node, deep=True)
+
+    def _walk_collection(self, node, path: Path_, lines: dict) -> Any:
         if isinstance(node, yaml.MappingNode):
             own = sum(1 for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge")
             self.flatten_mapping(node)  # merge keys (<<: *anchor): the merged pairs first, then the mapping's own
@@ -152,8 +167,19 @@ class LineLoader(yaml.SafeLoader):
                 lines[path + (i,)] = item.start_mark.line + 1
                 out_l.append(self._walk(item, path + (i,), lines))
             return out_l
-        return self.construct_object(node, deep=True)
+        raise TypeError(node)  # pragma: no cover - only collections come here
 
+
+def _construct_int(loader: LineLoader, node):
+    """YAML's int, refusing a literal of more than MAX_INT_DIGITS digits (Python refuses to convert more than
+    4300, with a ValueError; any beyond 309 are too large for a float anyway)."""
+    digits = sum(c.isdigit() for c in str(node.value))
+    if digits > MAX_INT_DIGITS:
+        raise LimitError(None, None, f"an integer of {digits} digits (more than {MAX_INT_DIGITS})", node.start_mark)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
+LineLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 LineLoader.yaml_implicit_resolvers = {
     k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
