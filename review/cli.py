@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from sequencer.tables import STAGE_HEADER, stage_row as _stage_row, table as _table
+from sequencer.tables import STAGE_HEADER, stage_row as _stage_row, table as _table, util_text
 
 EXIT_OK, EXIT_INVALID = 0, 2
 
@@ -38,19 +38,28 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("run", help="an HDF5 file written by run-scenario")
     p.add_argument("--stage", help="show one stage in detail (its name or NN_name)")
     p.add_argument("--plot", metavar="OUT.png", nargs="?", const="",
-                   help="draw each stage (top, front, side) with members coloured by bending utilisation, "
-                        "supports and loads marked, and its convergence (default: RUN.png; with --stage only "
-                        "that stage, default RUN.NN_name.png)")
+                   help="draw each stage (top, front, side; a ring-like plan as plan, radial section and half "
+                        "cut) with members coloured by utilisation (combined normal stress / strength; |M| "
+                        "without a strength), one colour scale ending at the peak, supports and loads marked, "
+                        "and its convergence (default: RUN.png; with --stage only that stage, default "
+                        "RUN.NN_name.png; a bare file name goes next to RUN, not into the working folder)")
     p.add_argument("--export", nargs="+", metavar=("FMT", "OUT"),
                    help="export each stage's final geometry: csv or json (one file per stage next to RUN), "
-                        "or 3dm OUT.3dm (Rhino: one layer per stage, supports as points; needs rhino3dm); "
+                        "or 3dm OUT.3dm (Rhino: one layer per stage, one polyline per strip with its spliced "
+                        "segments joined, supports as points, bolts and splices as points on a layer of "
+                        "their own; needs rhino3dm); "
                         "with --stage only that stage")
     p.add_argument("--xdmf", metavar="OUT.xdmf", nargs="?", const="",
                    help="write an XDMF sidecar (default: RUN.xdmf next to RUN) so ParaView opens every "
-                        "stage's frames as one time series; references the HDF5 datasets, copies nothing")
+                        "stage's frames as one time series; it references the run's datasets without copying "
+                        "them, and for strips (framed rods) also writes OUT.ribbons.h5 beside it: the derived "
+                        "ribbon corners of every frame (the run file is only read)")
     p.add_argument("--html", metavar="OUT.html",
-                   help="write a self-contained interactive 3D viewer (needs plotly)")
-    p.add_argument("--animate", nargs=2, metavar=("STAGE", "OUT.gif"), help="animate a stage's frames as a GIF")
+                   help="write a self-contained interactive 3D viewer (needs plotly; a bare file name goes "
+                        "next to RUN)")
+    p.add_argument("--animate", nargs=2, metavar=("STAGE", "OUT.gif"),
+                   help="animate a stage's distinct frames as a GIF, one colour scale ending at the stage's "
+                        "peak (a bare file name goes next to RUN)")
     args = p.parse_args(argv)
     if args.export is not None:
         fmt = args.export[0]
@@ -114,7 +123,7 @@ def _review(args, path: Path) -> int:
         print(f"  reactions [N]: sum {np.round(R.sum(axis=0), 6).tolist()}, max {rn.max():.4g} "
               f"(node {int(rn.argmax())}), {sup.size} supported nodes")
         print(f"  frames stored: {d['frames/positions'].shape[0]}; max displacement "
-              f"{s.attrs['max_displacement']:.4g} m; max utilisation {s.attrs['max_utilisation']:.3g}")
+              f"{s.attrs['max_displacement']:.4g} m; max utilisation {util_text(s.attrs['max_utilisation'])}")
 
     if args.plot is None and args.export is None and args.xdmf is None and args.html is None \
             and args.animate is None:
@@ -133,9 +142,10 @@ def _review(args, path: Path) -> int:
     if args.plot is not None:
         from .pictures import plot_run
 
-        out = Path(args.plot) if args.plot else path.with_suffix(f".{stages[0].key}.png" if args.stage else ".png")
-        plot_run(run, out, stages=chosen)
-        print(f"wrote {out}")
+        out = beside(path, args.plot) if args.plot else path.with_suffix(f".{stages[0].key}.png" if args.stage
+                                                                          else ".png")
+        scale = plot_run(run, out, stages=chosen)
+        print(f"wrote {out} (colour scale 0 to {util_text(scale['vmax'])}: {scale['label']})")
     if args.export:
         fmt = args.export[0]
         if fmt == "3dm":
@@ -145,31 +155,46 @@ def _review(args, path: Path) -> int:
                 print("error: --export 3dm needs the optional rhino3dm package: pip install 'bendform[rhino]'",
                       file=sys.stderr)
                 return EXIT_INVALID
-            print(f"wrote {rhino.write_run(dataclasses.replace(run, stages=chosen), Path(args.export[1]))}")
+            print(f"wrote {rhino.write_run(dataclasses.replace(run, stages=chosen), beside(path, args.export[1]))}")
         else:
             for f in _export(path, stages, fmt):
                 print(f"wrote {f}")
     if args.xdmf is not None:
         from .xdmf import write_xdmf
 
-        print(f"wrote {write_xdmf(path, Path(args.xdmf) if args.xdmf else None)}")
+        from .stored import is_framed
+        from .xdmf import ribbons_path
+
+        x = write_xdmf(path, beside(path, args.xdmf) if args.xdmf else None)
+        side = ribbons_path(x)
+        print(f"wrote {x}" + (f" and {side} ({side.stat().st_size / 1e6:.1f} MB of ribbon corners)"
+                              if is_framed(run) and side.is_file() else ""))
     if args.html:
         from .viewer import ViewerUnavailable, write_html
 
         try:
-            print(f"wrote {write_html(run, args.html)}")
+            out = write_html(run, beside(path, args.html))
+            print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
         except ViewerUnavailable as e:
             print(f"error: {e}", file=sys.stderr)
             return EXIT_INVALID
     if args.animate:
         from .pictures import animate_stage
 
-        count = animate_stage(run, s, Path(gif))
+        gif = beside(path, gif)
+        count = animate_stage(run, s, gif)
         print(f"wrote {gif} ({count} frames)")
     return EXIT_OK
 
 
 EXPORT_FORMATS = ("csv", "json", "3dm")
+
+
+def beside(run: Path, out: str) -> Path:
+    """Where a picture named on the command line goes: a bare file name (no folder) next to the run file, so
+    reviewing a run leaves nothing in the working folder; a path with a folder as given."""
+    p = Path(out)
+    return run.parent / p if p.parent == Path(".") and not p.is_absolute() else p
 
 
 def _export(path: Path, stages, fmt: str) -> list[Path]:

@@ -23,10 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .stored import Run, StageData, directors_or_final, final_field, frame_fields, frames_or_final, ribbons, shown_frames
+from sequencer.tables import util_cell
 
-MAX_FRAMES_PER_STAGE = 30
-"""Frames of a stage shown on its slider (spread over the recorded ones; the final state always)."""
+from .stored import (Run, StageData, directors_or_final, final_field, frame_fields, frames_or_final, ribbons,
+                     shown_frames, stage_peak)
+
+MAX_FRAMES_PER_STAGE = 12
+"""Frames of a stage shown on the slider (spread over the distinct recorded ones; the final state always)."""
 
 
 class ViewerUnavailable(RuntimeError):
@@ -52,14 +55,22 @@ def _segments(x: np.ndarray, bars: np.ndarray, values: np.ndarray):
     return out[0], out[1], out[2], [round(float(v), 6) for v in c.ravel()]
 
 
+def _ribbon_faces(t: int) -> dict:
+    """i, j, k of ``t`` ribbon quads (two triangles each, corners 4e .. 4e+3): the same for every frame and
+    stage, so frames carry only corners and colours."""
+    base = 4 * np.arange(t, dtype=np.int32)
+    tri = lambda a, b: np.stack([base + a, base + b], axis=1).ravel()  # noqa: E731
+    return dict(i=tri(0, 0), j=tri(1, 2), k=tri(2, 3))
+
+
 def _ribbon_mesh(rb, x: np.ndarray, director: np.ndarray, values: np.ndarray) -> dict:
-    """x, y, z, i, j, k, intensity of the ribbon quads (two triangles each, one colour per edge)."""
-    q = rb.corners(x, director)[rb.shown].reshape(-1, 3)
-    base = 4 * np.arange(int(rb.shown.sum()))
-    tri = lambda a, b: np.stack([base + a, base + b], axis=1).ravel().tolist()
-    v = np.repeat(np.asarray(values, float)[rb.bars[rb.shown]], 2)
-    return dict(x=np.round(q[:, 0], 6).tolist(), y=np.round(q[:, 1], 6).tolist(), z=np.round(q[:, 2], 6).tolist(),
-                i=tri(0, 0), j=tri(1, 2), k=tri(2, 3), intensity=[round(float(c), 6) for c in np.nan_to_num(v)])
+    """x, y, z, intensity of every ribbon quad (float32: plotly writes them as compact binary arrays). Edges the
+    stage does not show collapse to their midpoint (no area), so the faces of :func:`_ribbon_faces` serve all."""
+    q = rb.corners(x, director)
+    q[~rb.shown] = q[~rb.shown].mean(axis=1, keepdims=True)
+    q = q.reshape(-1, 3).astype(np.float32)
+    v = np.repeat(np.where(rb.shown, np.nan_to_num(np.asarray(values, float))[rb.bars], 0.0), 2).astype(np.float32)
+    return dict(x=q[:, 0], y=q[:, 1], z=q[:, 2], intensity=v)
 
 
 def _stage_frames(run: Run, s: StageData):
@@ -117,7 +128,7 @@ def build_figure(run: Run):
     cables = any(m.any() for m in cable_mask.values())  # a cable trace only where the run has cables
     mesh_traces = {3, 4} if framed else set()
     # colour ranges from the final (equilibrium) states, as in the stage table; transient iterates saturate
-    bmax = max(float(np.max(fr[-1][2][rod_mask[k]], initial=0.0)) for k, fr in frames.items())
+    bmax = max(stage_peak(run, s) for s in stages)  # the true peak: hinges, splices, the stored maximum
     nmax = max(float(np.max(np.abs(fr[-1][3][s.active]), initial=0.0)) for s, fr in zip(stages, frames.values()))
     bmax, nmax = max(bmax, 1e-12), max(nmax, 1e-12)
 
@@ -159,9 +170,9 @@ def build_figure(run: Run):
         return go.Mesh3d(**t, **mesh_style) if k in mesh_traces else go.Scatter3d(**t)
 
     fig = make_subplots(rows=2, cols=1, specs=[[{"type": "scene"}], [{"type": "table"}]],
-                        row_heights=[0.76, 0.24], vertical_spacing=0.02)
-    shown = len(stages) - 1  # open on the last stage
-    t0 = traces(stages[shown], frames[stages[shown].key][-1])
+                        row_heights=[0.8, 0.2], vertical_spacing=0.02)
+    first = stages[0]  # open on the first stage, final state
+    t0 = traces(first, frames[first.key][-1])
     fig.add_trace(go.Scatter3d(mode="lines", name="bending", hoverinfo="skip", showlegend=False,
                                **{**t0[0], "line": {**t0[0]["line"], "showscale": not framed}}), row=1, col=1)
     fig.add_trace(go.Scatter3d(mode="lines", name="axial force", hoverinfo="skip", showlegend=False, visible=False,
@@ -169,9 +180,10 @@ def build_figure(run: Run):
     fig.add_trace(go.Scatter3d(mode="markers", name="supports", marker=dict(size=4, color="black", symbol="diamond"),
                                **t0[2]), row=1, col=1)
     if framed:  # the strips as ribbons, coloured like the members; their colour bars stand for the lines too
-        fig.add_trace(go.Mesh3d(name="ribbons", showscale=True, **t0[3], **mesh_style), row=1, col=1)
-        fig.add_trace(go.Mesh3d(name="ribbons (axial force)", showscale=True, visible=False, **t0[4], **mesh_style),
-                      row=1, col=1)
+        faces = _ribbon_faces(int(run.model["edge_nodes"].shape[0]))  # once: frames carry corners and colours
+        fig.add_trace(go.Mesh3d(name="ribbons", showscale=True, **t0[3], **faces, **mesh_style), row=1, col=1)
+        fig.add_trace(go.Mesh3d(name="ribbons (axial force)", showscale=True, visible=False, **t0[4], **faces,
+                                **mesh_style), row=1, col=1)
     if cables:  # cables: a distinct colour and width, shown in both colourings
         fig.add_trace(go.Scatter3d(mode="lines", name="cables", hoverinfo="skip",
                                    line=dict(color=CABLE_COLOUR, width=9, dash="dash"), **t0[-1]), row=1, col=1)
@@ -179,40 +191,30 @@ def build_figure(run: Run):
     head = ["#", "stage", "solver", "converged", "iterations", "residual", "wall [s]", "max disp. [m]",
             "max reaction [N]", "max util."]
     a = [s.attrs for s in stages]
-    cells = [[int(x["index"]) for x in a], [s.name for s in stages], [x["solver"] for x in a], ["yes" if x["converged"] else "NO" for x in a],
+    cells = [[int(x["index"]) for x in a], [s.name for s in stages], [x["solver"] for x in a],
+             ["yes" if x["converged"] else "NO" for x in a],
              [int(x["iterations"]) for x in a], [f"{x['residual']:.2e}" for x in a],
              [f"{x['wall_s']:.2f}" for x in a], [f"{x['max_displacement']:.4g}" for x in a],
-             [f"{x['max_reaction']:.4g}" for x in a], [f"{x.get('max_utilisation', float('nan')):.3g}" for x in a]]
+             [f"{x['max_reaction']:.4g}" for x in a], [util_cell(x.get("max_utilisation", float("nan"))) for x in a]]
     fig.add_trace(go.Table(header=dict(values=head, fill_color="#dde4ee"), cells=dict(values=cells)), row=2, col=1)
 
-    plot_frames, sliders, buttons = [], [], []
-    for i, s in enumerate(stages):
-        steps = []
+    # one slider over every stage's frames; the stage menu jumps to a stage's final state. Both animate to a
+    # named frame, so plotly keeps the slider on the frame shown, and no menu entry repeats a frame's data.
+    plot_frames, steps, buttons = [], [], []
+    jump = dict(mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))
+    for s in stages:
         for j, fr in enumerate(frames[s.key]):
             name = f"{s.key}/{j}"
-            plot_frames.append(go.Frame(name=name, data=[trace(t, k) for k, t in enumerate(traces(s, fr))],
-                                        traces=shown_traces))
-            steps.append(dict(method="animate", label=fr[0],
-                              args=[[name], dict(mode="immediate", frame=dict(duration=0, redraw=True),
-                                                 transition=dict(duration=0))]))
-        # tick labels while they fit; with more frames only the current one's (above the slider) is shown
-        ticks = dict(size=10) if len(steps) <= SLIDER_TICK_LABELS else dict(size=10, color="rgba(0,0,0,0)")
-        sliders.append(dict(active=len(steps) - 1, steps=steps, visible=i == shown, x=0.07, len=0.8, y=0.285,
-                            yanchor="bottom", font=ticks,
-                            currentvalue=dict(prefix=f"{s.key}: ", font=dict(size=12)), pad=dict(t=0, b=0)))
-        last = traces(s, frames[s.key][-1])
-        upd = {k: [t[k] for t in last] for k in ("x", "y", "z")}
-        upd["line.color"] = [last[0]["line"]["color"], last[1]["line"]["color"], None] + [None] * (len(last) - 3)
-        if cables:
-            upd["line.color"][-1] = CABLE_COLOUR
-        if framed:
-            for key in ("i", "j", "k", "intensity"):
-                upd[key] = [t[key] if k in mesh_traces else None for k, t in enumerate(last)]
-        buttons.append(dict(method="update", label=s.key,
-                            args=[upd, {f"sliders[{k}].visible": k == i for k in range(len(stages))}
-                                  | {f"sliders[{i}].active": len(frames[s.key]) - 1}],
-                            args2=None))
+            data = []
+            for k, t in enumerate(traces(s, fr)):
+                data.append(trace(t, k))
+            plot_frames.append(go.Frame(name=name, data=data, traces=shown_traces))
+            steps.append(dict(method="animate", label=f"{s.key}: {fr[0]}", args=[[name], jump]))
+        buttons.append(dict(method="animate", label=s.key, args=[[f"{s.key}/{len(frames[s.key]) - 1}"], jump]))
     fig.frames = plot_frames
+    ticks = dict(size=10) if len(steps) <= SLIDER_TICK_LABELS else dict(size=10, color="rgba(0,0,0,0)")
+    sliders = [dict(active=len(frames[first.key]) - 1, steps=steps, x=0.07, len=0.86, y=0.235, yanchor="bottom",
+                    font=ticks, currentvalue=dict(prefix="", font=dict(size=12)), pad=dict(t=0, b=0))]
     # the first camera frames the whole model: every stage's shown frames (and ribbons) in one box
     pts = []
     for s in stages:
@@ -231,16 +233,16 @@ def build_figure(run: Run):
         title=dict(text=f"{run.scenario_name}: {len(stages)} stages", x=0.01, y=0.99),
         sliders=sliders,
         updatemenus=[dict(type="dropdown", buttons=buttons, x=0.0, y=1.0, xanchor="left", yanchor="top",
-                          active=shown, showactive=True),
+                          active=0, showactive=True),
                      dict(type="dropdown", buttons=colour_buttons, x=0.25, y=1.0, xanchor="left", yanchor="top",
                           showactive=True)],
         scene=dict(aspectmode="manual", aspectratio=aspect, camera=dict(eye=CAMERA_EYE, up=dict(x=0, y=0, z=1)),
                    xaxis=dict(title="x [m]", range=box[0], autorange=False),
                    yaxis=dict(title="y [m]", range=box[1], autorange=False),
                    zaxis=dict(title="z [m]", range=box[2], autorange=False),
-                   domain=dict(y=[0.40, 0.95])),
+                   domain=dict(y=[0.3, 0.96])),
         legend=dict(orientation="h", x=0.42, y=1.0, xanchor="left", yanchor="top"),
-        margin=dict(l=10, r=10, t=40, b=10), height=860, template="plotly_white",
+        margin=dict(l=10, r=10, t=40, b=10), height=1000, template="plotly_white",
     )
     return fig
 

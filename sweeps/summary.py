@@ -152,6 +152,62 @@ def read_summary(csv_path: str | Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+PATH_UNITS = {"by": "m", "to": "m", "at": "m", "near": "m", "within": "m", "t": "m", "b": "m", "h": "m", "d": "m",
+              "width": "m", "thickness": "m", "diameter": "m", "radius": "m", "length": "m", "clearance": "m",
+              "force": "N", "moment": "N m", "E": "Pa", "G": "Pa", "strength": "Pa", "density": "kg/m3",
+              "gravity": "m/s2", "mass": "kg", "turn": "deg", "angle": "deg"}
+"""Units of the scenario fields a sweep axis usually ends in (``sections.strip.t``: m)."""
+
+METRIC_UNITS = {"_m": "m", "_N": "N", "_kg": "kg", "_s": "s"}
+VECTOR_FIELDS = {"by", "to", "at", "near", "force", "moment", "normal", "gravity", "direction"}
+
+
+def axis_label(path: str) -> str:
+    """A readable chart label of a sweep axis or metric, with its unit where known: ``stages.1.actions.1.by.0``
+    -> "by x (stage 1, action 1) [m]", ``sections.strip.t`` -> "strip t [m]", ``max_displacement_m`` ->
+    "max displacement [m]"."""
+    for suffix, unit in METRIC_UNITS.items():
+        if path in METRICS and path.endswith(suffix):
+            return f"{path[:-len(suffix)].replace('_', ' ')} [{unit}]"
+    if path in METRICS:
+        return path.replace("_", " ")
+    parts = path.split(".")
+    comp = ""
+    if len(parts) > 1 and parts[-1].isdigit() and parts[-2] in VECTOR_FIELDS and int(parts[-1]) < 3:
+        comp = " " + "xyz"[int(parts[-1])]
+        parts = parts[:-1]
+    leaf = parts[-1] if parts else path
+    where = []
+    k = 0
+    rest = parts[:-1]
+    while k < len(rest):  # "stages.1" -> "stage 1"; a named entry ("sections.strip") -> its name
+        name = rest[k]
+        if k + 1 < len(rest) and rest[k + 1].isdigit():
+            where.append(f"{name[:-1] if name.endswith('s') else name} {rest[k + 1]}")
+            k += 2
+            continue
+        if k > 0 or len(rest) == 1:
+            where.append(name)
+        k += 1
+    unit = PATH_UNITS.get(leaf, "")
+    if where and not any(c.isdigit() for c in " ".join(where)):
+        text = f"{' '.join(where)} {leaf}{comp}"
+    else:
+        text = f"{leaf}{comp}" + (f" ({', '.join(where)})" if where else "")
+    return text + (f" [{unit}]" if unit else "")
+
+
+def _short(path: str) -> str:
+    """:func:`axis_label` without its unit."""
+    label = axis_label(path)
+    return label[:label.rindex(" [")] if label.endswith("]") else label
+
+
+def _unit(path: str) -> str:
+    label = axis_label(path)
+    return label[label.rindex("[") + 1:-1] if label.endswith("]") else ""
+
+
 def plot(rows: list[dict], metric: str, x: str, series: str | None, out: str | Path, title: str = "") -> Path:
     """PNG of ``metric`` against parameter ``x``, one line per value of ``series``; failed variants are grey x."""
     import matplotlib
@@ -175,7 +231,8 @@ def plot(rows: list[dict], metric: str, x: str, series: str | None, out: str | P
         if not pts:
             continue
         (line,) = ax.plot([xv(r) for r in pts], [r[metric] for r in pts], "-", lw=1.2,
-                          label=f"{series} = {label}" if series else None)
+                          label=f"{_short(series)} = {label}{' ' + _unit(series) if _unit(series) else ''}"
+                          if series else None)
         for mark, ms, keep in (("o", 4, True), ("x", 8, False)):
             sel = [r for r in pts if (r["status"] == "ok") == keep]
             if sel:
@@ -183,12 +240,16 @@ def plot(rows: list[dict], metric: str, x: str, series: str | None, out: str | P
     nbad = sum(r["status"] != "ok" for r in rows)
     if not numeric_x:
         ax.set_xticks(range(len(cats)), cats)
-    ax.set_xlabel(x)
-    ax.set_ylabel(metric)
+    ax.set_xlabel(axis_label(x))
+    ax.set_ylabel(axis_label(metric))
+    # the raw paths, small, for --set and the sweep file
+    raw = f"x: {x}" + (f", series: {series}" if series else "")
+    ax.annotate(raw, (1.0, 0.0), xycoords="figure fraction", xytext=(-4, 3), textcoords="offset points",
+                ha="right", va="bottom", fontsize=6, color="0.4")
     ax.grid(True, lw=0.4, alpha=0.5)
     if series:
         ax.legend(fontsize=8)
-    ax.set_title((title + ": " if title else "") + f"{metric}" + (f"  ({nbad} failed: x)" if nbad else ""),
+    ax.set_title((title + ": " if title else "") + axis_label(metric) + (f"  ({nbad} failed: x)" if nbad else ""),
                  fontsize=10)
     fig.tight_layout()
     out = Path(out)

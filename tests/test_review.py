@@ -389,14 +389,15 @@ def test_ribbon_html_viewer(strip_run, tmp_path):
     assert [t.name for t in meshes] == ["ribbons", "ribbons (axial force)"]
     m = meshes[0]
     assert len(m.x) == 4 * EDGES and len(m.i) == 2 * EDGES and len(m.intensity) == 2 * EDGES
-    s = r.stages[-1]  # the viewer opens on the last stage, final state
+    s = r.stages[0]  # the viewer opens on the first stage, final state
     x = s.data["final/positions"]
     v = np.column_stack([m.x, m.y, m.z]).reshape(EDGES, 4, 3)
     mid = 0.5 * (x[:-1] + x[1:])
     assert np.allclose(0.25 * v.sum(axis=1), mid, atol=1e-6)
     assert np.allclose(np.linalg.norm(v[:, 3] - v[:, 0], axis=1), WIDTH, atol=1e-5)
     # the final state is coloured by the stored combined utilisation; the line trace holds no ribbon edge
-    assert max(m.intensity) > 0 and "combined" in fig.data[0].line.colorbar.title.text
+    assert max(fig.frames[-1].data[3].intensity) > 0 and "combined" in fig.data[0].line.colorbar.title.text
+    assert all(f.data[3].i is None for f in fig.frames)  # the faces are written once, not per frame
     assert all(v is None for v in fig.data[0].x)
     assert all(len(f.data) == 5 and f.data[3].type == "mesh3d" for f in fig.frames)
     html = tmp_path / "ribbon.html"
@@ -638,12 +639,22 @@ def test_viewer_frames_the_model_names_the_scenario_and_labels_each_frame_once(e
     assert elastica_run.stem != "elastica"
     fig = build_figure(r)
     assert fig.layout.title.text.startswith("elastica:")
-    for slider in fig.layout.sliders:
-        labels = [step.label for step in slider.steps]
-        assert len(labels) == len(set(labels)) and labels[-1] == "final", labels
-        assert all(re.fullmatch(r"(increment \d+, )?iteration \d+|final", t) for t in labels), labels
-    buckle = next(sl for sl in fig.layout.sliders if sl.currentvalue.prefix.startswith("01_buckle"))
-    assert any(t.label.startswith("increment 2, iteration") for t in buckle.steps)
+    (slider,) = fig.layout.sliders  # one slider over every stage's frames, in order
+    labels = [step.label for step in slider.steps]
+    assert len(labels) == len(set(labels)) == len(fig.frames), labels
+    assert all(re.fullmatch(r"\d\d_[\w-]+: ((increment \d+, )?iteration \d+|final)", t) for t in labels), labels
+    keys = [s.key for s in r.stages]
+    assert [t.split(":")[0] for t in labels] == sorted((t.split(":")[0] for t in labels), key=keys.index)
+    finals = [t for t in labels if t.endswith(": final")]
+    assert finals == [f"{k}: final" for k in keys]
+    assert any(t.startswith("01_buckle: increment 2, iteration") for t in labels)
+    # it opens on the first stage's final state; the stage menu jumps to each stage's final frame
+    assert labels[slider.active] == f"{keys[0]}: final"
+    menu = fig.layout.updatemenus[0]
+    assert menu.active == 0 and [b.label for b in menu.buttons] == keys
+    names = [f.name for f in fig.frames]
+    for b, k in zip(menu.buttons, keys):
+        assert b.method == "animate" and labels[names.index(b.args[0][0])] == f"{k}: final"
     scene = fig.layout.scene
     ranges = np.array([scene.xaxis.range, scene.yaxis.range, scene.zaxis.range], float)
     pts = np.concatenate([np.concatenate([s.data["frames/positions"].reshape(-1, 3), s.data["final/positions"]])
@@ -669,9 +680,10 @@ def test_viewer_draws_cables(cable_run, elastica_run):
     c = cables[0]
     members = fig.data[0]
     assert c.line.width > members.line.width and isinstance(c.line.color, str)
-    assert all(v is None for v in c.x)  # the viewer opens on the last stage: its cable was removed
-    contract = [f for f in fig.frames if f.name.startswith("01_contract/")]
     k = [t.name for t in fig.data].index("cables")
+    last = [f for f in fig.frames if f.name.startswith(r.stages[-1].key + "/")]
+    assert all(v is None for v in last[-1].data[k].x)  # the last stage removed its cable
+    contract = [f for f in fig.frames if f.name.startswith("01_contract/")]
     s = r.stage("contract")
     x = s.data["final/positions"]
     xs = [v for v in contract[-1].data[k].x if v is not None]
