@@ -15,6 +15,7 @@ import dataclasses
 import json
 import math
 import os
+import warnings
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
@@ -29,9 +30,13 @@ from physics import SOLVERS, Loads, Material, Model, ModelBuilder, Section, Supp
 from .actions import Context, Entity, rotation_matrix
 from .errors import FieldError, Issue, ScenarioError, suggest, unknown
 from .node_selectors import Resolver
-from .schema import LoadedScenario, RodSpec, Scenario, Source, Stage, raise_at
+from .schema import LENGTH_MAX, LoadedScenario, RodSpec, Scenario, Source, Stage, raise_at
+from .yamlio import read_input
 
 DEFAULT_SEGMENTS = 16
+
+EXPLICIT_METHODS = ("dynamic_relaxation", "verlet")
+"""Solvers that integrate node positions only: they refuse rods with a material frame (directors)."""
 
 MAX_NODES = 800_000
 """Models estimated above this many nodes (about 16 GB by BYTES_PER_NODE) are refused before building; a
@@ -71,12 +76,14 @@ def max_nodes() -> int:
     env = os.environ.get(MAX_NODES_ENV, "").strip()
     if env:
         try:
-            value = int(float(env))
-        except ValueError:
-            raise ScenarioError([Issue(MAX_NODES_ENV, None, "", f"must be a whole number of nodes, got {env!r}")]) \
-                from None
-        if value >= 1:
-            return value
+            f = float(env)
+            value = int(f)  # OverflowError for inf (1e999), ValueError for nan
+        except (ValueError, OverflowError):
+            value, f = None, math.nan
+        if value is None or value != f or value < 1:
+            raise ScenarioError([Issue(MAX_NODES_ENV, None, "", f"must be a whole number of nodes, at least 1, "
+                                                               f"got {env[:40]!r}")]) from None
+        return value
     return MAX_NODES
 
 
@@ -140,6 +147,10 @@ def _arc_frame(arc, where: tuple) -> tuple:
             raise FieldError(where + ("through",), "the three points are collinear (or coincide): no arc")
         c = p0 + (float(a @ a) * np.cross(b, n) + float(b @ b) * np.cross(n, a)) / (2 * nn)
         r = float(np.linalg.norm(p0 - c))
+        if not r <= LENGTH_MAX:
+            raise FieldError(where + ("through",), f"the three points are nearly collinear: the arc through them "
+                                                   f"would have a radius of {r:.3g} m, beyond the plausible "
+                                                   f"{LENGTH_MAX:g} m (give a line or points instead)")
         e1 = (p0 - c) / r
         e2 = np.cross(n / math.sqrt(nn), e1)
         d = p2 - c
@@ -155,17 +166,84 @@ def _arc_frame(arc, where: tuple) -> tuple:
     return c, r, e1, e2, t0, t1
 
 
-def _file_points(spec, source: Source, where: tuple, imported: list[Path]) -> np.ndarray:
-    path = (source.directory / spec.path).resolve()
+ALLOW_FILES_ENV = "BENDFORM_ALLOW_FILES"
+"""Files or folders (separated by ``os.pathsep``) a scenario may read besides its own folder."""
+
+_allowed_files: ContextVar[tuple[str, ...]] = ContextVar("bendform_allowed_files", default=())
+
+
+@contextmanager
+def allow_files(paths):
+    """Within the block, scenarios may also read these files, or the files under these folders."""
+    token = _allowed_files.set(tuple(str(p) for p in (paths or ())))
+    try:
+        yield
+    finally:
+        _allowed_files.reset(token)
+
+
+def allowed_roots(source: Source) -> list[Path]:
+    """Where a scenario may read files: its own folder and subfolders, then ``allow_files`` and
+    $BENDFORM_ALLOW_FILES (each a file, or a folder with everything under it)."""
+    extra = list(_allowed_files.get()) + [p for p in os.environ.get(ALLOW_FILES_ENV, "").split(os.pathsep) if p]
+    return [source.directory.resolve()] + [Path(p).expanduser().resolve() for p in extra]
+
+
+def _within(path: Path, root: Path) -> bool:
+    return path == root or root in path.parents
+
+
+def import_path(given: str, source: Source, where: tuple) -> Path:
+    """The resolved path of a file a scenario names (relative to the scenario's folder).
+
+    A scenario may come from elsewhere (a sweep service, a colleague's folder): it reads only files in
+    its own folder and subfolders (symbolic links followed), or those allowed with ``allow_files`` /
+    $BENDFORM_ALLOW_FILES; any other path is refused before it is opened, so the refusal says nothing of
+    the file (not even whether it exists)."""
+    path = (source.directory / given).resolve()
+    if not any(_within(path, root) for root in allowed_roots(source)):
+        raise FieldError(where, f"{given!r} lies outside the scenario's folder ({source.directory.name}/): a "
+                                f"scenario reads files only from its own folder and its subfolders; allow others "
+                                f"with run-scenario --allow-files PATH or the environment variable "
+                                f"{ALLOW_FILES_ENV}")
     if not path.is_file():
-        raise FieldError(where + ("path",), f"no such file {spec.path!r} (looked in {source.directory.name}/)")
+        raise FieldError(where, f"no such file {given!r} (looked in {source.directory.name}/)")
+    return path
+
+
+def _number_rows(pts, name: str) -> list:
+    """``pts`` (parsed JSON) as a list of points of numbers; ValueError naming the first bad point."""
+    if not isinstance(pts, list):
+        raise ValueError(f"{name} must hold a list of points [[x, y, z], ...] (or {{\"points\": [...]}})")
+    for k, p in enumerate(pts):
+        if not isinstance(p, list) or not p:
+            raise ValueError(f"point {k} of {name} is not a list of coordinates [x, y, z]")
+        for c in p:
+            if isinstance(c, bool):
+                raise ValueError(f"point {k} of {name}: a boolean ({str(c).lower()}) where a number is expected")
+            if not isinstance(c, (int, float)):
+                raise ValueError(f"point {k} of {name}: a {type(c).__name__} where a number is expected")
+            if isinstance(c, int) and abs(c) > 1e300:
+                raise ValueError(f"point {k} of {name}: a number of {len(str(abs(c)))} digits")
+    return pts
+
+
+def _file_points(spec, source: Source, where: tuple, imported: list[Path]) -> np.ndarray:
+    path = import_path(spec.path, source, where + ("path",))
+    inside = _within(path, source.directory.resolve())  # only then may a refusal quote the file
     imported.append(path)
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = read_input(path, spec.path, "geometry")
+    except ScenarioError as e:
+        raise FieldError(where + ("path",), e.issues[0].message) from None
     try:
         if path.suffix.lower() == ".json":
-            obj = json.loads(text)
+            try:
+                obj = json.loads(text)
+            except RecursionError:
+                raise ValueError("nested too deeply") from None
             pts = obj["points"] if isinstance(obj, dict) else obj
-            arr = np.asarray(pts, dtype=float)
+            arr = np.asarray(_number_rows(pts, spec.path), dtype=float)
         else:
             rows = []
             for k, line in enumerate(text.splitlines()):
@@ -176,9 +254,10 @@ def _file_points(spec, source: Source, where: tuple, imported: list[Path]) -> np
                     rows.append([float(v) for v in line.replace(";", ",").split(",")])
                 except ValueError:
                     if rows or k > 0:
-                        raise ValueError(f"line {k + 1} of {spec.path} is not numbers: {line!r}") from None
+                        shown = f": {line[:80]!r}" if inside else ""
+                        raise ValueError(f"line {k + 1} of {spec.path} is not numbers{shown}") from None
             arr = np.asarray(rows, dtype=float)
-    except (ValueError, TypeError, KeyError, json.JSONDecodeError) as e:
+    except (ValueError, TypeError, KeyError, OverflowError, json.JSONDecodeError) as e:
         raise FieldError(where + ("path",), f"cannot read a polyline from {spec.path!r}: {e}") from None
     if arr.ndim != 2 or arr.shape[1] not in (2, 3) or arr.shape[0] < 2:
         raise FieldError(where + ("path",), f"{spec.path!r} must hold at least 2 points of 2 or 3 coordinates")
@@ -186,7 +265,12 @@ def _file_points(spec, source: Source, where: tuple, imported: list[Path]) -> np
         arr = np.column_stack([arr, np.zeros(len(arr))])
     if not np.all(np.isfinite(arr)):
         raise FieldError(where + ("path",), f"{spec.path!r} holds NaN or infinite coordinates")
-    return arr * spec.scale
+    arr = arr * spec.scale
+    big = float(np.abs(arr).max())
+    if not big <= LENGTH_MAX:
+        raise FieldError(where + ("path",), f"{spec.path!r} holds a coordinate of {big:g} m (times scale), outside "
+                                            f"the plausible range |value| <= {LENGTH_MAX:g} m")
+    return arr
 
 
 def _rhino_curves(rod: RodSpec, source: Source, imported: list[Path]) -> list[tuple[str, np.ndarray, bool]]:
@@ -195,9 +279,7 @@ def _rhino_curves(rod: RodSpec, source: Source, imported: list[Path]) -> list[tu
 
     spec = rod.rhino
     where = ("rhino",)
-    path = (source.directory / spec.path).resolve()
-    if not path.is_file():
-        raise FieldError(where + ("path",), f"no such file {spec.path!r} (looked in {source.directory.name}/)")
+    path = import_path(spec.path, source, where + ("path",))
     imported.append(path)
     try:
         curves = rhino.read_curves(path, spec.layer, spec.object, spec.scale)
@@ -598,7 +680,27 @@ def mechanism_issue(ctx: Context) -> str | None:
             f"pin at least one node along {axes}")
 
 
+@contextmanager
+def _numerics(source: Source, where: list):
+    """numpy's RuntimeWarnings (overflow, invalid value) while building or dry-running become a clean
+    ScenarioError at ``where[0]`` (the part being built): printed as warnings they name files of the
+    installation and let absurd numbers through."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        try:
+            yield
+        except RuntimeWarning as w:
+            raise source.error(where[0], f"a numerical overflow or invalid value while building ({w}): some "
+                                         f"magnitude here is beyond what double precision holds") from None
+
+
 def compile_scenario(loaded: LoadedScenario) -> Compiled:
+    where: list = [("geometry",)]
+    with _numerics(loaded.source, where):
+        return _compile(loaded, where)
+
+
+def _compile(loaded: LoadedScenario, where: list) -> Compiled:
     spec, source = loaded.spec, loaded.source
     names = [s.name for s in spec.stages]
     for i, n in enumerate(names):
@@ -608,7 +710,16 @@ def compile_scenario(loaded: LoadedScenario) -> Compiled:
     initial = ctx
     plans = []
     for i, stage in enumerate(spec.stages):
+        where[0] = ("stages", i)
         method, kw, record = stage_settings(spec, stage, source, i)
+        if method in EXPLICIT_METHODS and ctx.model.framed:
+            framed = [n for n, f in zip(ctx.model.rod_names, ctx.model.rod_framed) if f]
+            at = (("stages", i, "solver", "method") if stage.solver is not None and stage.solver.method
+                  else ("solver", "method"))
+            raise source.error(at, f"stage {stage.name!r}: {method} integrates node positions only, and "
+                                      f"rod{'s' if len(framed) > 1 else ''} {', '.join(framed[:3])}"
+                                      f"{', ...' if len(framed) > 3 else ''} carr{'y' if len(framed) > 1 else 'ies'} "
+                                      f"a material frame (a 'normal'), solved statically: use method newton")
         N = stage_increments(stage)
         ctx = stage_context(stage, ctx, 1.0, source, i)
         why = mechanism_issue(ctx)
