@@ -35,7 +35,7 @@ def test_refine_names_the_metric_and_stage_that_drive_it(capsys):
     assert run_scenario_main(["elastica.yaml", "--refine", "--refine-tol", "2e-2", "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "driven by max_displacement of stage 'self-weight'" in out, out
-    assert "largest change in" in out and "the largest change of all compared results" in out
+    assert "largest change in" in out and "the largest estimated error of all compared results" in out
 
 
 def test_refine_metric_option_chooses_what_is_compared(capsys):
