@@ -179,6 +179,8 @@ ROWS = [
     Row("file-absolute-system-file", _file_rod("/etc/passwd"), 2,
         ["geometry.rods.0.file.path: '/etc/passwd' lies outside the scenario's folder (case/)",
          "BENDFORM_ALLOW_FILES"], never=["root:", "daemon"]),
+    Row("rhino-absolute-system-file", small(shape="rhino: {path: /etc/passwd, layer: strips}"), 2,
+        ["geometry.rods.0.rhino.path: '/etc/passwd' lies outside the scenario's folder"], never=["root:"]),
     Row("file-climbing-out", _file_rod("../secret.csv"), 2, ["'../secret.csv' lies outside the scenario's folder"],
         make=_files({"secret.csv": SECRET}), never=["secret-line", "another-secret", "root:"]),
     Row("file-climbing-out-to-nothing", _file_rod("../../no/such/file.csv"), 2,
