@@ -311,9 +311,10 @@ def shown_frames(stage: StageData, limit: int) -> tuple[np.ndarray, list[str]]:
     if F and D is not None and "final/director" in d and D.shape == (F,) + d["final/director"].shape:
         D = np.concatenate([D, d["final/director"][None]])
         same &= np.all(D[:-1] == D[1:], axis=(1, 2))
-    keep, seen = [F], {labels[F]}
+    keep, seen, twin = [F], {labels[F]}, set()
     for k in range(F - 1, -1, -1):
-        if same[k] and keep[-1] == k + 1:  # the same state as the next shown frame
+        if same[k] and (keep[-1] == k + 1 or k + 1 in twin):  # the same state as the next shown frame
+            twin.add(k)
             continue
         if labels[k] not in seen:
             keep.append(k)
