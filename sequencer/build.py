@@ -182,15 +182,21 @@ def allow_files(paths):
         _allowed_files.reset(token)
 
 
-def allowed_roots(source: Source) -> list[Path]:
-    """Where a scenario may read files: its own folder and subfolders, then ``allow_files`` and
-    $BENDFORM_ALLOW_FILES (each a file, or a folder with everything under it)."""
+def allowed_roots(folder: Path) -> list[Path]:
+    """Where a file from ``folder`` (a scenario's, a sweep's) may read: that folder and its subfolders, then
+    ``allow_files`` and $BENDFORM_ALLOW_FILES (each a file, or a folder with everything under it)."""
     extra = list(_allowed_files.get()) + [p for p in os.environ.get(ALLOW_FILES_ENV, "").split(os.pathsep) if p]
-    return [source.directory.resolve()] + [Path(p).expanduser().resolve() for p in extra]
+    return [Path(folder).resolve()] + [Path(p).expanduser().resolve() for p in extra]
 
 
 def _within(path: Path, root: Path) -> bool:
     return path == root or root in path.parents
+
+
+def may_read(path: Path, folder: Path) -> bool:
+    """Whether a file in ``folder`` may read ``path`` (resolved, links followed): see :func:`allowed_roots`."""
+    path = Path(path).resolve()
+    return any(_within(path, root) for root in allowed_roots(folder))
 
 
 def import_path(given: str, source: Source, where: tuple) -> Path:
@@ -201,7 +207,7 @@ def import_path(given: str, source: Source, where: tuple) -> Path:
     $BENDFORM_ALLOW_FILES; any other path is refused before it is opened, so the refusal says nothing of
     the file (not even whether it exists)."""
     path = (source.directory / given).resolve()
-    if not any(_within(path, root) for root in allowed_roots(source)):
+    if not may_read(path, source.directory):
         raise FieldError(where, f"{given!r} lies outside the scenario's folder ({source.directory.name}/): a "
                                 f"scenario reads files only from its own folder and its subfolders; allow others "
                                 f"with run-scenario --allow-files PATH or the environment variable "
