@@ -163,7 +163,7 @@ class ContactSettings:
     """
 
     enabled: bool = True
-    activation: float = 1e-3
+    activation: float = 1e-2
     stiffness: float | None = None
     fibres: int = 3
     self_contact: bool = True

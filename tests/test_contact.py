@@ -24,7 +24,7 @@ def _crossing(d=0.01, P=100.0, observer=None):
     A1 = b.add_rod([[-0.5, -0.3, 0], [0.5, -0.3, 0]], STEEL, sec, segments=20, name="A1")
     A2 = b.add_rod([[-0.5, 0.3, 0], [0.5, 0.3, 0]], STEEL, sec, segments=20, name="A2")
     B = b.add_rod([[0.013, -0.5, d * 1.0005], [0.013, 0.5, d * 1.0005]], STEEL, sec, segments=40, name="B")
-    model = replace(b.finalize(), contact=ContactSettings())
+    model = replace(b.finalize(), contact=ContactSettings(activation=1e-3))  # gaps within 1e-3 of d
     a1, a2, nb = (model.rod_node_list[i] for i in (A1, A2, B))
     sup = Supports.free(model).pin(np.concatenate([a1, a2])).pin(nb[0], axes="xy").pin(nb[-1], axes="xy")
     loads = Loads.none(model).with_force(nb[len(nb) // 2], [0, 0, -P])
@@ -92,11 +92,15 @@ def test_heavy_strip_lifted_off_the_ground(segments):
     fz = res.contact_force[nodes, 2]
     x = s2.position[nodes, 0]
     assert fz.sum() == pytest.approx(q * L - res.reactions[nodes[0], 2], rel=1e-6)
-    td = int(np.argmax(fz))
-    assert x[td] == pytest.approx(l, abs=2 * L / segments)
     seg = L / segments
-    point = fz[max(td - 2, 0):td + 3].sum() - q * seg * (min(td + 3, len(x)) - max(td - 2, 0) - 0.5)
-    assert point == pytest.approx(q * l / 2, rel=0.1)
+    td = int(np.argmax(fz))
+    assert x[td] == pytest.approx(l, abs=seg)
+    # the point reaction: the barrier shares it between the two nodes around the touchdown point
+    pair = fz[td] + max(fz[td - 1], fz[td + 1])
+    assert pair == pytest.approx(q * l / 2, rel=0.05)
+    # far from it the ground carries the strip's weight node by node
+    far = (x > l + 10 * seg) & (x < L - 10 * seg)
+    assert np.allclose(fz[far], q * seg, rtol=1e-2)
     # nothing sinks into the ground, nothing lifted is touching it
     assert clearance(model, lifted, s2)["gap"] > 0
     assert np.all(fz[x < 0.9 * l] == 0)
@@ -192,3 +196,71 @@ def test_a_contact_scene_must_start_apart():
     _, report = solve(start, Supports.free(start).pin(np.arange(start.node_count)), Loads.none(start))
     assert not report.converged
     assert "overlap" in report.reason and "a" in report.reason and "b" in report.reason
+
+
+def _writhe(P: np.ndarray) -> float:
+    """Writhe of the closed polygon P (k, 3): the Gauss double integral, exact per pair of straight
+    segments (Klenin & Langowski, Biopolymers 54, 2000, eq. 13), vectorised over the pairs."""
+    A, B = P, np.roll(P, -1, axis=0)
+    k = len(P)
+    i, j = np.triu_indices(k, 2)
+    keep = ~((i == 0) & (j == k - 1))
+    i, j = i[keep], j[keep]
+    p1, p2, p3, p4 = A[i], B[i], A[j], B[j]
+    r13, r14, r23, r24 = p3 - p1, p4 - p1, p3 - p2, p4 - p2
+
+    def unit(v):
+        size = np.linalg.norm(v, axis=1, keepdims=True)
+        return v / np.where(size > 0, size, 1.0)
+
+    n = [unit(np.cross(r13, r14)), unit(np.cross(r14, r24)), unit(np.cross(r24, r23)), unit(np.cross(r23, r13))]
+    omega = sum(np.arcsin(np.clip(np.einsum("ij,ij->i", n[q], n[(q + 1) % 4]), -1, 1)) for q in range(4))
+    sign = np.sign(np.einsum("ij,ij->i", np.cross(p4 - p3, p2 - p1), r13))
+    return float(2 * np.sum(omega * sign) / (4 * np.pi))
+
+
+def _linking_number(model, sup, X, nodes) -> float:
+    """Lk = Tw + Wr (Calugareanu) of the rod closed far away in the plane of its clamps' directors: the
+    twist from the frame (the hinges' and the clamps' twist angles), the writhe of the closed centreline."""
+    system = System(model, sup, Loads.none(model))
+    tw = system.framed.strains(X)[:, 2].sum() / (2 * np.pi)
+    c = X[nodes]
+    R = 100.0
+    a, b = c[0], c[-1]
+    closing = np.array([[b[0] + R, 0, 0], [b[0] + R, R, 0], [a[0] - R, R, 0], [a[0] - R, 0, 0]])
+    return tw + _writhe(np.vstack([c, closing]))
+
+
+@pytest.mark.parametrize("contact", [True, False])
+def test_twisted_rod_keeps_its_turns_only_as_a_solid(contact):
+    """A rubber rod (d = 10 mm, 1 m) clamped at both ends, given 0.3 m of slack and turned four times at one
+    end: as a solid it loops onto itself and keeps its linking number 4, never closer to itself than d;
+    as a line it passes through itself and loses two turns."""
+    rubber = Material(E=1e6, nu=0.5)
+    b = ModelBuilder()
+    r = b.add_rod([[0, 0, 0], [1, 0, 0]], rubber, Section.circle(0.01), segments=100, normal=[0, 0, 1],
+                  rest="straight")
+    model = b.finalize()
+    model = replace(model, contact=ContactSettings() if contact else None)
+    nodes = model.rod_node_list[r]
+    sup = Supports.free(model).clamp(model, nodes[0]).clamp(model, nodes[-1]).pin(nodes[-1], position=[0.7, 0, 0])
+    from physics import State, imperfection
+
+    state = State(imperfection(model, model.node_position0, nodes, [0, 1, 0], 1e-3))
+    state, report = solve(model, sup, Loads.none(model), state, settings_for("newton", tol=1e-8))
+    assert report.converged
+    steps, lk, gaps = 32, [], []
+    for _ in range(steps):
+        sup = sup.turned(nodes[-1], -2 * np.pi * 4 / steps)
+        state, report = solve(model, sup, Loads.none(model), state, settings_for("newton", tol=1e-8))
+        assert report.converged, report.reason
+        lk.append(_linking_number(model, sup, np.vstack([state.position, state.director]), nodes))
+        gaps.append(clearance(model, sup, state)["gap"])
+    # the turns given, one eighth per step, are what the rod holds while it is straight enough
+    assert lk[7] == pytest.approx(1.0, abs=1e-3)
+    if contact:
+        assert lk[-1] == pytest.approx(4.0, abs=0.1)
+        assert min(gaps) > 0
+    else:
+        # it passed through itself during the snap (between two equilibria): two turns lost
+        assert abs(lk[-1] - 4.0) > 1.5
