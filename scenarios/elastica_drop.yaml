@@ -13,7 +13,9 @@
 # The rise is the height of the middle node; the end force is the pushed
 # foot's reaction (the support pushes the strip along -x).
 # Chord 0: the moved foot ends exactly on the fixed one. Both are pin supports,
-# so the two nodes may coincide (there is no contact); Newton converges there
+# so the two nodes may coincide: the closed form is of a line without thickness,
+# so contact is off for this scene (with it, the strip's ends touch at a chord of
+# one thickness and stop there, as a real strip would); Newton converges there
 # like at any other chord. Going on past zero in the plane (to x = -0.2 m) it
 # does not converge (cut back 12 times at 16 % of the first increment, also
 # with 8 increments); moving the foot past slightly out of plane (to
@@ -42,6 +44,8 @@ geometry:
       line: {start: [0, 0, 0], end: [2, 0, 0]}
       segments: 64
       rest: straight
+
+contact: {enabled: false}   # the closed form's ends meet: a line has no thickness
 
 solver:
   method: newton

@@ -73,6 +73,13 @@ node_sets:
     - {rods: "o4_{i-1}", nodes: end, wrap: true}
   crown: e3_0@0.5
 
+# Contact is off for the ring as laid out: neighbouring strips (160 mm wide, 118 mm apart centre to
+# centre at the inner feet) overlap by 42 mm from the flat layout on, and a bolt joins two centrelines,
+# so two strips share one place. Every stage still computes its clearance (the smallest gap between
+# the strips' bodies, ribbons of 6.5 mm) and warns of the clash; making the ring clash-free (narrower or
+# tapered strips near the inner ring, bolts at the faces) is the next change of this scenario.
+contact: {enabled: false}
+
 solver:
   method: newton
   tol: 1.0e-8

@@ -88,6 +88,10 @@ node_sets:
   couple_upper: {rods: "upper_*", nodes: "2:-2:2"}    # nodes 2, 4, 6, 8 of each strip
   couple_lower: {rods: "lower_*", nodes: "2:-2:2"}
 
+# Contact is off: the stand-in lays each pair's two strips on one line (they are coupled along it), so
+# their bodies coincide; every stage still reports its clearance.
+contact: {enabled: false}
+
 solver:
   method: newton
   tol: 1.0e-8

@@ -570,10 +570,41 @@ def build_model(spec: Scenario, source: Source) -> tuple[Context, list[Path]]:
                                          np.full(a.size, kind == "cable"), names=[bar.name] * a.size,
                                          density=np.full(a.size, mat.density))
             entities[bar.name] = Entity(kind, bars=idx)
+    model, supports = _contact(spec, source, model)
     resolver.model = model
-    ctx = Context(model, Supports.free(model), Loads.none(model), model.node_position0.copy(), resolver,
+    ctx = Context(model, supports, Loads.none(model), model.node_position0.copy(), resolver,
                   materials, sections, entities)
     return ctx, imported
+
+
+def _contact(spec: Scenario, source: Source, model):
+    """The scene's contact settings on the model and its obstacles in the first supports."""
+    from dataclasses import replace as _replace
+
+    from physics import ContactSettings, Obstacle
+
+    c = spec.contact
+    settings = ContactSettings(enabled=c.enabled, activation=c.activation, stiffness=c.stiffness, fibres=c.fibres,
+                               self_contact=c.self_contact)
+    model = _replace(model, contact=settings)
+    obstacles = []
+    names = set()
+    for i, o in enumerate(c.obstacles):
+        where = ("contact", "obstacles", i)
+        if o.name in names or o.name in model.rod_names:
+            raise source.error(where + ("name",), f"duplicate name {o.name!r}")
+        names.add(o.name)
+        try:
+            if o.type == "plane":
+                ob = Obstacle("plane", o.point, o.normal or (0.0, 0.0, 1.0), name=o.name)
+            elif o.type == "cylinder":
+                ob = Obstacle("cylinder", o.point, o.axis, radius=o.radius, name=o.name)
+            else:
+                ob = Obstacle("box", o.point, half_size=np.asarray(o.size, float) / 2, name=o.name)
+        except ValueError as e:
+            raise source.error(where, str(e)) from None
+        obstacles.append(ob)
+    return model, Supports.free(model).with_obstacles(*obstacles)
 
 
 # --------------------------------------------------------------- stages

@@ -418,7 +418,7 @@ class ContactSpec(Strict):
 
     enabled: StrictBool = True
     """false: bodies pass through each other (faster); the clearance is still reported and a clash warned."""
-    activation: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False, strict=True)] = 1e-3
+    activation: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False, strict=True)] = 1e-2
     """The barrier's activation distance as a fraction of each pair's contact distance (its largest gap)."""
     stiffness: Annotated[float, Field(gt=0.0, le=1e15, allow_inf_nan=False, strict=True)] | None = None
     """[N/m] barrier stiffness; default: from the scene's force scale."""
