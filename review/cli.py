@@ -14,7 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-from sequencer.tables import STAGE_HEADER, stage_row as _stage_row, table as _table, util_text
+from sequencer import tables
+from sequencer.tables import STAGE_HEADER, stage_row as _stage_row, table as _table
 
 EXIT_OK, EXIT_INVALID = 0, 2
 
@@ -123,7 +124,7 @@ def _review(args, path: Path) -> int:
         print(f"  reactions [N]: sum {np.round(R.sum(axis=0), 6).tolist()}, max {rn.max():.4g} "
               f"(node {int(rn.argmax())}), {sup.size} supported nodes")
         print(f"  frames stored: {d['frames/positions'].shape[0]}; max displacement "
-              f"{s.attrs['max_displacement']:.4g} m; max utilisation {util_text(s.attrs['max_utilisation'])}")
+              f"{s.attrs['max_displacement']:.4g} m; max utilisation {tables.util_text(s.attrs['max_utilisation'])}")
 
     if args.plot is None and args.export is None and args.xdmf is None and args.html is None \
             and args.animate is None:
@@ -145,7 +146,7 @@ def _review(args, path: Path) -> int:
         out = beside(path, args.plot) if args.plot else path.with_suffix(f".{stages[0].key}.png" if args.stage
                                                                           else ".png")
         scale = plot_run(run, out, stages=chosen)
-        print(f"wrote {out} (colour scale 0 to {util_text(scale['vmax'])}: {scale['label']})")
+        print(f"wrote {out} (colour scale 0 to {tables.util_text(scale['vmax'])}: {scale['label']})")
     if args.export:
         fmt = args.export[0]
         if fmt == "3dm":

@@ -371,9 +371,9 @@ def stress_figure(run: Run, stages: list[StageData] | None = None):
 
 def _fmt_peak(v: float) -> str:
     """The peak as the tables print it (enough digits that a value over 1 does not read as 1)."""
-    from sequencer.tables import util_text
+    from sequencer import tables
 
-    return util_text(v)
+    return tables.util_text(v)
 
 
 def _residual_panel(ax, s: StageData, peak: float, label: str) -> None:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sequencer.tables import util_cell
+from sequencer import tables
 
 from .stored import (Run, StageData, directors_or_final, final_field, frame_fields, frames_or_final, ribbons,
                      shown_frames, stage_peak)
@@ -195,7 +195,7 @@ def build_figure(run: Run):
              ["yes" if x["converged"] else "NO" for x in a],
              [int(x["iterations"]) for x in a], [f"{x['residual']:.2e}" for x in a],
              [f"{x['wall_s']:.2f}" for x in a], [f"{x['max_displacement']:.4g}" for x in a],
-             [f"{x['max_reaction']:.4g}" for x in a], [util_cell(x.get("max_utilisation", float("nan"))) for x in a]]
+             [f"{x['max_reaction']:.4g}" for x in a], [tables.util_cell(x.get("max_utilisation", float("nan"))) for x in a]]
     fig.add_trace(go.Table(header=dict(values=head, fill_color="#dde4ee"), cells=dict(values=cells)), row=2, col=1)
 
     # one slider over every stage's frames; the stage menu jumps to a stage's final state. Both animate to a

@@ -424,8 +424,13 @@ def test_ribbon_pictures(strip_run):
     assert png.stat().st_size > 10_000 and _distinct_colours(png) > 50
     from PIL import Image
 
+    from review.stored import directors_or_final, frames_or_final
+
+    X, D = frames_or_final(r.stage("twist"))[0], directors_or_final(r, r.stage("twist"))
+    moved = np.any(X[1:] != X[:-1], axis=(1, 2)) | np.any(D[1:] != D[:-1], axis=(1, 2))  # a twist moves d1 only
+    distinct = 1 + int(np.sum(moved))
     with Image.open(gif) as im:
-        assert im.n_frames > 3
+        assert im.n_frames == distinct >= 3  # each distinct state once
 
 
 def test_ribbon_stress_figure_fills_a_quad_per_edge_and_marks_the_peak(strip_run):
