@@ -55,22 +55,66 @@ def _segments(x: np.ndarray, bars: np.ndarray, values: np.ndarray):
     return out[0], out[1], out[2], [round(float(v), 6) for v in c.ravel()]
 
 
-def _ribbon_faces(t: int) -> dict:
-    """i, j, k of ``t`` ribbon quads (two triangles each, corners 4e .. 4e+3): the same for every frame and
-    stage, so frames carry only corners and colours."""
-    base = 4 * np.arange(t, dtype=np.int32)
-    tri = lambda a, b: np.stack([base + a, base + b], axis=1).ravel()  # noqa: E731
-    return dict(i=tri(0, 0), j=tri(1, 2), k=tri(2, 3))
+class RibbonMesh:
+    """The vertices and faces of every ribbon quad of a run, the same for all its frames and stages, so the
+    faces are written once and frames carry only vertices and colours (float32: plotly writes them as compact
+    binary arrays).
 
+    Where one edge continues the previous one (its first node is the previous edge's last, with the width
+    direction turning less than 90 degrees in every state shown) the two quads share that node's pair of
+    vertices, placed at +-width/2 along the mean of the two edges' width directions: about half the vertices
+    of separate quads, and no seam. Where a stage hides some of the ribbons, every quad keeps its own four
+    corners and a hidden one collapses to its midpoint (no area)."""
 
-def _ribbon_mesh(rb, x: np.ndarray, director: np.ndarray, values: np.ndarray) -> dict:
-    """x, y, z, intensity of every ribbon quad (float32: plotly writes them as compact binary arrays). Edges the
-    stage does not show collapse to their midpoint (no area), so the faces of :func:`_ribbon_faces` serve all."""
-    q = rb.corners(x, director)
-    q[~rb.shown] = q[~rb.shown].mean(axis=1, keepdims=True)
-    q = q.reshape(-1, 3).astype(np.float32)
-    v = np.repeat(np.where(rb.shown, np.nan_to_num(np.asarray(values, float))[rb.bars], 0.0), 2).astype(np.float32)
-    return dict(x=q[:, 0], y=q[:, 1], z=q[:, 2], intensity=v)
+    def __init__(self, rb, states: list[tuple[np.ndarray, np.ndarray]], shared: bool = True):
+        e = rb.edge_nodes
+        t = e.shape[0]
+        cont = np.zeros(t, bool)
+        if shared and t:
+            cont[1:] = e[1:, 0] == e[:-1, 1]
+            for x, d in states:
+                h = self._half(rb, x, d)
+                cont[1:] &= np.einsum("ij,ij->i", h[1:], h[:-1]) > 0
+        self.cont = cont
+        count = 1 + (~cont).astype(np.int64)  # a new start pair where an edge does not continue the previous
+        offsets = np.cumsum(count)
+        self.start = np.where(cont, offsets - count - 1, offsets - count) if t else np.zeros(0, np.int64)
+        self.end = offsets - 1 if t else np.zeros(0, np.int64)
+        self.pairs = int(offsets[-1]) if t else 0
+        self.node = np.zeros(self.pairs, np.int64)
+        self.node[self.start], self.node[self.end] = e[:, 0], e[:, 1]
+        c = [2 * self.start, 2 * self.end, 2 * self.end + 1, 2 * self.start + 1]  # p0 -h, p1 -h, p1 +h, p0 +h
+        tri = lambda a, b: np.stack([c[a], c[b]], axis=1).ravel().astype(np.int32)  # noqa: E731
+        self.faces = dict(i=tri(0, 0), j=tri(1, 2), k=tri(2, 3))
+
+    @staticmethod
+    def _half(rb, x: np.ndarray, director: np.ndarray) -> np.ndarray:
+        q = rb.corners(x, director)
+        return 0.5 * (q[:, 3] - q[:, 0])
+
+    def vertices(self, rb, x: np.ndarray, director: np.ndarray) -> np.ndarray:
+        """(2 pairs, 3) float32 vertices of one state."""
+        h = self._half(rb, x, director)
+        acc = np.zeros((self.pairs, 3))
+        np.add.at(acc, self.start, h)
+        np.add.at(acc, self.end, h)
+        half = np.zeros(self.pairs)
+        np.maximum.at(half, self.start, 0.5 * rb.width)
+        np.maximum.at(half, self.end, 0.5 * rb.width)
+        acc *= (half / np.maximum(np.linalg.norm(acc, axis=1), 1e-300))[:, None]
+        p = x[self.node]
+        return np.stack([p - acc, p + acc], axis=1).reshape(-1, 3).astype(np.float32)
+
+    def mesh(self, rb, x: np.ndarray, director: np.ndarray, values: np.ndarray) -> dict:
+        """x, y, z, intensity of one state (a colour per triangle: each edge's value twice)."""
+        if self.cont.any() or rb.shown.all():
+            q = self.vertices(rb, x, director)
+        else:
+            q = rb.corners(x, director)[:, [0, 3, 1, 2]]  # in pair order: p0 -h, p0 +h, p1 -h, p1 +h
+            q[~rb.shown] = q[~rb.shown].mean(axis=1, keepdims=True)
+            q = q.reshape(-1, 3).astype(np.float32)
+        v = np.repeat(np.where(rb.shown, np.nan_to_num(np.asarray(values, float))[rb.bars], 0.0), 2)
+        return dict(x=q[:, 0], y=q[:, 1], z=q[:, 2], intensity=v.astype(np.float32))
 
 
 def _stage_frames(run: Run, s: StageData):
@@ -127,6 +171,12 @@ def build_figure(run: Run):
     cable_mask = {s.key: s.active & s.data["model/bar_tension_only"].astype(bool) for s in stages}
     cables = any(m.any() for m in cable_mask.values())  # a cable trace only where the run has cables
     mesh_traces = {3, 4} if framed else set()
+    layout = None
+    if framed:
+        rb0 = next(r for r in rib.values() if r is not None)
+        every = all(r is None or r.shown.all() for r in rib.values())  # no stage hides a ribbon: share vertices
+        states = [(fr[1], fr[4]) for k in frames for fr in frames[k] if fr[4] is not None]
+        layout = RibbonMesh(rb0, states, shared=every)
     # colour ranges from the final (equilibrium) states, as in the stage table; transient iterates saturate
     bmax = max(stage_peak(run, s) for s in stages)  # the true peak: hinges, splices, the stored maximum
     nmax = max(float(np.max(np.abs(fr[-1][3][s.active]), initial=0.0)) for s, fr in zip(stages, frames.values()))
@@ -157,7 +207,7 @@ def build_figure(run: Run):
                 empty = dict(x=[], y=[], z=[], i=[], j=[], k=[], intensity=[])
                 mb, mn = empty, empty
             else:
-                mb, mn = _ribbon_mesh(r, x, director, b), _ribbon_mesh(r, x, director, n)
+                mb, mn = layout.mesh(r, x, director, b), layout.mesh(r, x, director, n)
             out += [dict(mb, cmin=0.0, cmax=bmax, colorscale="Plasma", colorbar=bar_b),
                     dict(mn, cmin=-nmax, cmax=nmax, colorscale="RdBu_r", colorbar=bar_n)]
         if cables:
@@ -180,7 +230,7 @@ def build_figure(run: Run):
     fig.add_trace(go.Scatter3d(mode="markers", name="supports", marker=dict(size=4, color="black", symbol="diamond"),
                                **t0[2]), row=1, col=1)
     if framed:  # the strips as ribbons, coloured like the members; their colour bars stand for the lines too
-        faces = _ribbon_faces(int(run.model["edge_nodes"].shape[0]))  # once: frames carry corners and colours
+        faces = layout.faces  # once: frames carry vertices and colours
         fig.add_trace(go.Mesh3d(name="ribbons", showscale=True, **t0[3], **faces, **mesh_style), row=1, col=1)
         fig.add_trace(go.Mesh3d(name="ribbons (axial force)", showscale=True, visible=False, **t0[4], **faces,
                                 **mesh_style), row=1, col=1)

@@ -388,13 +388,23 @@ def test_ribbon_html_viewer(strip_run, tmp_path):
     meshes = [t for t in fig.data if t.type == "mesh3d"]
     assert [t.name for t in meshes] == ["ribbons", "ribbons (axial force)"]
     m = meshes[0]
-    assert len(m.x) == 4 * EDGES and len(m.i) == 2 * EDGES and len(m.intensity) == 2 * EDGES
-    s = r.stages[0]  # the viewer opens on the first stage, final state
-    x = s.data["final/positions"]
-    v = np.column_stack([m.x, m.y, m.z]).reshape(EDGES, 4, 3)
-    mid = 0.5 * (x[:-1] + x[1:])
-    assert np.allclose(0.25 * v.sum(axis=1), mid, atol=1e-6)
-    assert np.allclose(np.linalg.norm(v[:, 3] - v[:, 0], axis=1), WIDTH, atol=1e-5)
+    # one strip: consecutive quads share their node's pair of vertices (2 per node), two triangles per edge
+    assert len(m.x) == 2 * (EDGES + 1) and len(m.i) == 2 * EDGES and len(m.intensity) == 2 * EDGES
+    for t, frame_x, frame_d in [(m, r.stages[0].data["final/positions"], r.stages[0].data["final/director"])] + [
+            (f.data[3], st.data["final/positions"], st.data["final/director"])
+            for f, st in ((next(f for f in fig.frames if f.name == fig.layout.updatemenus[0].buttons[k].args[0][0]),
+                           r.stages[k]) for k in range(len(r.stages)))]:
+        p = np.column_stack([t.x, t.y, t.z])
+        i, j, k = np.asarray(m.i), np.asarray(m.j), np.asarray(m.k)
+        assert np.array_equal(i[0::2], i[1::2]) and np.array_equal(j[1::2], k[0::2])
+        v = p[np.stack([i[0::2], j[0::2], k[0::2], k[1::2]], axis=1)]  # (edge, corner, xyz): the quads
+        mid = 0.5 * (frame_x[:-1] + frame_x[1:])
+        assert np.allclose(0.25 * v.sum(axis=1), mid, atol=1e-6)
+        assert np.allclose(np.linalg.norm(v[:, 3] - v[:, 0], axis=1), WIDTH, atol=1e-5)
+        assert np.allclose(np.linalg.norm(v[:, 2] - v[:, 1], axis=1), WIDTH, atol=1e-5)
+        # each quad lies in its strip's face (normal to d1) to within the turn between neighbouring edges
+        across = (v[:, 3] - v[:, 0]) / WIDTH
+        assert np.abs(np.einsum("ij,ij->i", across, frame_d)).max() < np.sin(np.radians(90 / EDGES))
     # the final state is coloured by the stored combined utilisation; the line trace holds no ribbon edge
     assert max(fig.frames[-1].data[3].intensity) > 0 and "combined" in fig.data[0].line.colorbar.title.text
     assert all(f.data[3].i is None for f in fig.frames)  # the faces are written once, not per frame
