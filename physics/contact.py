@@ -455,8 +455,15 @@ class Contact:
     """
 
     def __init__(self, model, bodies: ContactBodies, obstacles: tuple = (), settings: ContactSettings | None = None,
-                 force_scale: float = 1.0):
+                 force_scale: float = 1.0, fixed: np.ndarray | None = None):
         self.model = model
+        # a vertex on a node held in every axis (a tube's) takes no part in obstacle contact: nothing can move
+        # it, and a barrier force there would only appear as a reaction of the support
+        self.vertex_held = np.zeros(bodies.vertex_segment.size, bool)
+        if fixed is not None:
+            seg, end = bodies.vertex_segment, bodies.vertex_end
+            node = bodies.segment_nodes[seg, end]
+            self.vertex_held = fixed[node].all(axis=1) & (bodies.segment_edge[seg] < 0)
         self.bodies = bodies
         self.obstacles = tuple(obstacles)
         self.settings = settings or ContactSettings()
@@ -548,7 +555,7 @@ class Contact:
             for k, ob in enumerate(self.obstacles):  # a handful of obstacles, each vectorised over vertices
                 s_dist, _, _ = ob.signed_distance(p)
                 g = s_dist - rv
-                hit = np.flatnonzero(g < self.g_hat_rel * 2 * rv + extra)
+                hit = np.flatnonzero((g < self.g_hat_rel * 2 * rv + extra) & ~self.vertex_held)
                 verts.append(hit)
                 obst.append(np.full(hit.size, k, np.int64))
                 vgap.append(g[hit])

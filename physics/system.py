@@ -811,13 +811,14 @@ def _contact_term(model: Model, supports: Supports, f_ext: np.ndarray):
         return None
     from .contact import Contact
 
-    # the force scale the barrier stiffness is set from: the applied forces and the bodies' bending forces
+    # the force scale the barrier stiffness is set from: the larger of the applied forces (weights included)
+    # and the bodies' bending forces (E I over a segment length squared), so that the barrier is stiff beside
+    # the bodies it holds apart: a rigid ground, not an elastic foundation that spreads a point reaction
     scale = float(np.abs(f_ext).max()) if f_ext.size else 0.0
-    weight = float(model.node_mass.max()) * 9.81 if model.node_count else 0.0
     on_rod = model.bar_rod >= 0
-    bend = 0.0
     if model.rod_count and on_rod.any():
         seg = float(np.median(model.bar_rest_length[on_rod]))
-        bend = float(np.median(model.rod_stiffness[:, 0])) / seg ** 2
-    return Contact(model, bodies, supports.obstacles, settings, force_scale=max(scale, weight, bend, 1e-9))
+        scale = max(scale, float(np.median(model.rod_stiffness[:, 0])) / seg ** 2)
+    return Contact(model, bodies, supports.obstacles, settings, force_scale=max(scale, 1e-9),
+                   fixed=supports.fixed)
 
