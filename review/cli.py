@@ -146,7 +146,8 @@ def _review(args, path: Path) -> int:
         out = beside(path, args.plot) if args.plot else path.with_suffix(f".{stages[0].key}.png" if args.stage
                                                                           else ".png")
         scale = plot_run(run, out, stages=chosen)
-        print(f"wrote {out} (colour scale 0 to {tables.util_text(scale['vmax'])}: {scale['label']})")
+        print(f"wrote {out} " + (f"(colour scale 0 to {tables.util_text(scale['peak'])}: {scale['label']})"
+                                 if scale["peak"] > 0 else f"({scale['label']} 0 everywhere)"))
     if args.export:
         fmt = args.export[0]
         if fmt == "3dm":
