@@ -235,35 +235,54 @@ _SInt = lambda lo, hi: Annotated[int, Field(ge=lo, le=hi, strict=True)]  # noqa:
 _SFloat = lambda **kw: Annotated[float, Field(allow_inf_nan=False, strict=True, **kw)]  # noqa: E731
 
 
-class SolverOptions(Strict):
-    """Every solver option with its type and range (fields of physics' settings classes, see
-    physics/solvers/common.py); which options a method takes is checked when the stage is built.
-    Booleans are true/false only; numbers are numbers (not strings or booleans)."""
+def _option_annotation(name: str, tp: Any, bounds: dict) -> Any:
+    """The pydantic type of one physics settings field: booleans true/false only, numbers strict and
+    finite within the field's bounds, literal choices as they are; ``X | None`` stays optional."""
+    import types
+    import typing
 
-    tol: Annotated[float, Field(ge=TOL_RANGE[0], le=TOL_RANGE[1], allow_inf_nan=False, strict=True)] | None = None
-    max_iter: _SInt(1, 100_000_000) | None = None
-    keep_planar: StrictBool | None = None
-    # newton
-    max_cutbacks: _SInt(0, 60) | None = None
-    max_increments: _SInt(1, 1_000_000) | None = None
-    second_order: StrictBool | None = None
-    geometric_stiffness: Literal["auto", "exact", "tension", "none"] | None = None
-    exact_hessian_below: _SFloat(gt=0, le=1) | None = None
-    check_stability: StrictBool | None = None
-    max_escapes: _SInt(0, 1000) | None = None
-    axial_continuation: StrictBool | None = None
-    fast_fail_iter: _SInt(1, 100_000_000) | None = None
-    linear_solver: Literal["auto", "cholmod", "superlu"] | None = None
-    # dynamic relaxation and verlet
-    dt: _SFloat(gt=0, le=1e6) | None = None
-    mass_factor: _SFloat(gt=0, le=1e6) | None = None
-    mass_update_every: _SInt(1, 100_000_000) | None = None
-    safety: _SFloat(gt=0, le=1) | None = None
-    damping: _SFloat(ge=0, lt=1) | None = None
-    # arclength
-    arc_length: _SFloat(gt=0, le=100) | None = None
-    max_steps: _SInt(1, 100_000) | None = None
-    corrector_iter: _SInt(1, 1000) | None = None
+    if typing.get_origin(tp) in (Union, types.UnionType):
+        inner = [t for t in typing.get_args(tp) if t is not type(None)]
+        if len(inner) != 1:
+            raise TypeError(f"solver option {name}: unsupported type {tp}")
+        tp = inner[0]
+    if tp is bool:
+        return StrictBool
+    if tp is int:
+        return Annotated[int, Field(strict=True, **bounds)]
+    if tp is float:
+        return Annotated[float, Field(strict=True, allow_inf_nan=False, **bounds)]
+    if typing.get_origin(tp) is Literal:
+        return tp
+    raise TypeError(f"solver option {name}: unsupported type {tp}")
+
+
+def _solver_options_model() -> type:
+    """SolverOptions generated from the physics settings classes (physics.solvers.common.option_fields):
+    one field per option of any solver, with the type, range and choices physics declares, so the schema
+    cannot drift from what the solvers take. A name shared by two solvers must have one type and range."""
+    from pydantic import create_model
+
+    from physics import SOLVERS
+    from physics.solvers.common import option_fields
+
+    seen: dict[str, tuple] = {}
+    for method in SOLVER_METHODS:
+        for name, (tp, default, bounds) in option_fields(SOLVERS[method][1]).items():
+            ann = _option_annotation(name, tp, bounds)
+            if name in seen and (repr(seen[name][0]), seen[name][1]) != (repr(ann), bounds):
+                raise TypeError(f"solver option {name}: {method} declares another type or range than the other "
+                                f"solvers ({tp}, {bounds})")
+            seen.setdefault(name, (ann, bounds))
+    model = create_model("SolverOptions", __base__=Strict,
+                         **{name: (ann | None, None) for name, (ann, _) in seen.items()})
+    model.__doc__ = ("Every solver option with its type and range, generated from physics' settings classes "
+                     "(physics/solvers/common.py); which options a method takes is checked when the stage is "
+                     "built. Booleans are true/false only; numbers are numbers (not strings or booleans).")
+    return model
+
+
+SolverOptions = _solver_options_model()
 
 
 def _check_options(v: dict | None) -> dict | None:

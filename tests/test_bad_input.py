@@ -22,6 +22,22 @@ from sequencer.yamlio import MAX_INPUT_BYTES
 
 BASE = (pathlib.Path(scenarios.__file__).parent / "euler.yaml").read_text()
 OLD = b"an older result that must survive invalid input"
+
+
+def _hdf5_bytes(data: bytes) -> bytes:
+    import io
+
+    import h5py
+    import numpy as np
+
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as f:
+        f["old"] = np.frombuffer(data, np.uint8)
+    return buf.getvalue()
+
+
+OLD_H5 = _hdf5_bytes(OLD)
+"""An older result as an HDF5 file (an existing output that is not HDF5 is refused before anything runs)."""
 BIG = """name: big
 materials:
   steel: {{E: 210.0e9, density: 7850}}
@@ -110,7 +126,7 @@ CASES = [
     Case("output-is-a-directory", ["{s}", "-o", "{tmp}"], 2, "is a directory; give a file name"),
     Case("output-in-a-missing-folder", ["{s}", "-o", "{tmp}/missing/run.h5"], 2, "does not exist (create it"),
     Case("output-is-a-device", ["{s}", "-o", "/dev/null"], 2, "exists and is not a regular file"),
-    Case("resume-a-foreign-file", ["{s}", "-o", "{out}", "--resume"], 2, "cannot resume", also=["not an HDF5 file"]),
+    Case("resume-a-foreign-file", ["{s}", "-o", "{out}", "--resume"], 2, "cannot resume", also=["not a run written by run-scenario"]),
     # ---------------------------------------------------------------- absurd magnitudes (field and range named)
     Case("E-1e308", ["{s}", "-o", "{out}", "--set", "materials.steel.E=1e308"], 2,
          "materials.steel.E: 1e+308 Pa is outside the plausible range 1000 .. 1e+13 Pa"),
@@ -146,7 +162,7 @@ CASES = [
     Case("max_cutbacks-many", ["{s}", "-o", "{out}", "--set", "solver.options={max_cutbacks: many}"], 2,
          "max_cutbacks: Input should be a valid integer"),
     Case("linear_solver-bogus", ["{s}", "-o", "{out}", "--set", "solver.options={linear_solver: bogus}"], 2,
-         "linear_solver: Input should be 'auto', 'cholmod' or 'superlu'"),
+         "linear_solver: Input should be 'auto', 'pardiso', 'cholmod' or 'superlu'"),
     Case("geometric_stiffness-bogus", ["{s}", "-o", "{out}", "--set", "stages.1.solver={options: "
                                        "{geometric_stiffness: bogus}}"], 2,
          "stages.1.solver.options: geometric_stiffness: Input should be 'auto', 'exact', 'tension' or 'none'"),
@@ -169,7 +185,7 @@ def test_bad_input_is_refused_cleanly(case: Case, tmp_path, capsys):
     scenario = tmp_path / "s.yaml"
     scenario.write_text(BASE if case.text is None else case.text)
     out = tmp_path / "out.h5"
-    out.write_bytes(OLD)
+    out.write_bytes(OLD_H5)
     if case.make:
         case.make(tmp_path)
     args = [a.replace("{s}", str(scenario)).replace("{out}", str(out)).replace("{tmp}", str(tmp_path))
@@ -180,7 +196,7 @@ def test_bad_input_is_refused_cleanly(case: Case, tmp_path, capsys):
     for phrase in [case.phrase] + case.also:
         assert phrase in err, f"{phrase!r} not in the message:\n{err}"
     if case.untouched:
-        assert out.read_bytes() == OLD
+        assert out.read_bytes() == OLD_H5
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []  # no lock or working file
 
 

@@ -34,7 +34,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ..state import Loads, Report, State, Supports
-from .common import Clock, NewtonSettings, final_state, initial_position, prepare
+from .common import Clock, NewtonSettings, final_state, initial_position, option, prepare
 
 
 @dataclass
@@ -46,9 +46,9 @@ class ArcLengthSettings(NewtonSettings):
     max_steps: path points at most; corrector_iter: corrector iterations per point.
     """
 
-    arc_length: float = 0.1
-    max_steps: int = 400
-    corrector_iter: int = 30
+    arc_length: float = option(0.1, gt=0, le=100)
+    max_steps: int = option(400, ge=1, le=100_000)
+    corrector_iter: int = option(30, ge=1, le=1000)
 
 
 def _solver(K: sp.spmatrix):

@@ -13,8 +13,8 @@ round-off floor of the stiffest spring (``force_noise``).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Callable
+from dataclasses import dataclass, field, fields
+from typing import Any, Callable, Literal, get_type_hints
 
 import numpy as np
 import scipy.sparse as sp
@@ -32,11 +32,43 @@ The coordinates are the n node positions, then for framed rods one director per 
 (``Model.coordinate_count`` rows)."""
 
 
+def option(default: Any, **bounds: float) -> Any:
+    """A settings field a scenario may set (``solver.options``): its default and its allowed range as
+    pydantic-style bounds (``ge``, ``gt``, ``le``, ``lt``). The scenario schema is generated from these
+    fields (``option_fields``), so the options a file may give are exactly the solvers' own."""
+    return field(default=default, metadata={"bounds": bounds})
+
+
+NOT_OPTIONS = ("observer", "previous_loads", "record_every")
+"""Settings fields that are no solver options of a scenario: set by the caller (the stage loop's
+recorder and the loads before a stage; ``record_every`` comes from the scenario's recording)."""
+
+
+def option_fields(cls: type) -> dict[str, tuple[Any, Any, dict]]:
+    """{name: (type, default, bounds)} of the options of a settings class (all fields but NOT_OPTIONS).
+
+    ``type`` is the resolved annotation (``float``, ``int``, ``bool``, ``Literal[...]``, ``float | None``),
+    ``bounds`` the ``option`` bounds ({} when the field has none)."""
+    hints = get_type_hints(cls)
+    return {f.name: (hints[f.name], f.default, dict(f.metadata.get("bounds", {})))
+            for f in fields(cls) if f.name not in NOT_OPTIONS}
+
+
+def resolved_options(settings: "Settings") -> dict[str, Any]:
+    """{name: value} of every option of a settings object, defaults included (what a solve used)."""
+    return {f.name: getattr(settings, f.name) for f in fields(settings) if f.name not in NOT_OPTIONS}
+
+
+LinearSolver = Literal["auto", "pardiso", "cholmod", "superlu"]
+GeometricStiffness = Literal["auto", "exact", "tension", "none"]
+
+
 @dataclass
 class Settings:
     """Settings shared by all solvers.
 
-    tol: convergence threshold on the relative residual.
+    tol: convergence threshold on the relative residual, from below round-off to 1 % (looser accepts
+        states that are not equilibria, tighter than 1e-15 is below double precision).
     max_iter: iteration budget (Newton iterations or explicit time steps).
     record_every: call ``observer`` every this many iterations (0: only at the end).
     keep_planar: when the scene is planar (all positions, targets, loads and
@@ -45,11 +77,11 @@ class Settings:
         of the unknowns.
     """
 
-    tol: float = 1e-8
-    max_iter: int = 200
+    tol: float = option(1e-8, ge=1e-15, le=1e-2)
+    max_iter: int = option(200, ge=1, le=100_000_000)
     record_every: int = 0
     observer: Observer | None = None
-    keep_planar: bool = True
+    keep_planar: bool = option(True)
 
 
 @dataclass
@@ -67,7 +99,9 @@ class NewtonSettings(Settings):
         definiteness (the last iteration's unshifted exact factorisation counts
         when the final correction was under 0.1 % of the increment's motion); an
         unstable equilibrium is left downhill along a negative curvature
-        direction up to ``max_escapes`` times.
+        direction up to ``max_escapes`` times. A state with no load and no
+        stress is never called unstable (its Hessian is the material stiffness
+        alone, positive semi-definite: at worst neutral).
     linear_solver: "auto" (PARDISO, else CHOLMOD, above 2e4 unknowns when installed, else SuperLU), "pardiso",
         "cholmod" or "superlu" (see physics.linalg).
     axial_continuation: when an increment fails within ``fast_fail_iter``
@@ -77,17 +111,17 @@ class NewtonSettings(Settings):
         failed increment ramps loads as well as prescribed displacements.
     """
 
-    max_iter: int = 100
-    max_cutbacks: int = 12
-    max_increments: int = 400
-    second_order: bool = True
-    geometric_stiffness: str = "auto"
-    exact_hessian_below: float = 1e-3
-    check_stability: bool = True
-    max_escapes: int = 3
-    axial_continuation: bool = True
-    fast_fail_iter: int = 15
-    linear_solver: str = "auto"
+    max_iter: int = option(100, ge=1, le=100_000_000)
+    max_cutbacks: int = option(12, ge=0, le=60)
+    max_increments: int = option(400, ge=1, le=1_000_000)
+    second_order: bool = option(True)
+    geometric_stiffness: GeometricStiffness = option("auto")
+    exact_hessian_below: float = option(1e-3, gt=0, le=1)
+    check_stability: bool = option(True)
+    max_escapes: int = option(3, ge=0, le=1000)
+    axial_continuation: bool = option(True)
+    fast_fail_iter: int = option(15, ge=1, le=100_000_000)
+    linear_solver: LinearSolver = option("auto")
     previous_loads: Loads | None = None
 
 
@@ -103,11 +137,11 @@ class DynamicRelaxationSettings(Settings):
         kinetic energy peaks at most every this many steps.
     """
 
-    max_iter: int = 200_000
-    tol: float = 1e-6
-    dt: float = 1.0
-    mass_factor: float = 2.0
-    mass_update_every: int = 200
+    max_iter: int = option(200_000, ge=1, le=100_000_000)
+    tol: float = option(1e-6, ge=1e-15, le=1e-2)
+    dt: float = option(1.0, gt=0, le=1e6)
+    mass_factor: float = option(2.0, gt=0, le=1e6)
+    mass_update_every: int = option(200, ge=1, le=100_000_000)
 
 
 @dataclass
@@ -118,11 +152,11 @@ class VerletSettings(Settings):
     damping: velocity damping per step (0..1), x_{t+1} = x_t + (1 - damping)(x_t - x_{t-1}) + dt^2 a.
     """
 
-    max_iter: int = 400_000
-    tol: float = 1e-6
-    dt: float | None = None
-    safety: float = 0.9
-    damping: float = 0.01
+    max_iter: int = option(400_000, ge=1, le=100_000_000)
+    tol: float = option(1e-6, ge=1e-15, le=1e-2)
+    dt: float | None = option(None, gt=0, le=1e6)
+    safety: float = option(0.9, gt=0, le=1)
+    damping: float = option(0.01, ge=0, lt=1)
 
 
 @dataclass
@@ -450,5 +484,5 @@ def stable_time_step(row_sum: np.ndarray, mass: np.ndarray, damping: float = 0.0
     return float(np.sqrt(2.0 * (2.0 - damping) / lam))
 
 
-__all__ = ["Settings", "NewtonSettings", "DynamicRelaxationSettings", "VerletSettings", "Problem", "prepare",
+__all__ = ["option", "option_fields", "resolved_options", "NOT_OPTIONS", "Settings", "NewtonSettings", "DynamicRelaxationSettings", "VerletSettings", "Problem", "prepare",
            "Observer", "Report", "State", "Clock", "field"]
