@@ -240,8 +240,8 @@ def _sector_rays(ax, x: np.ndarray, view: View) -> None:
     centre, angle, half = view.sector
     r = 1.05 * float(np.hypot(*(x[:, :2] - centre).T).max())
     for t in (angle - half, angle + half):
-        ax.plot([centre[0], centre[0] + r * np.cos(t)], [centre[1], centre[1] + r * np.sin(t)], "--", color="0.4",
-                lw=0.8, zorder=3)
+        ax.plot([centre[0], centre[0] + r * np.cos(t)], [centre[1], centre[1] + r * np.sin(t)], "--", color="k",
+                lw=1.0, alpha=0.8, zorder=3)
     ax.text(centre[0] + r * np.cos(angle), centre[1] + r * np.sin(angle), "section", fontsize=6, color="0.3",
             ha="center", va="center", zorder=3)
 
