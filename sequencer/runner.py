@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from physics import Loads, Model, State, Supports, clearance, evaluate, linear_response, settings_for, solve
+from physics.solvers.common import resolved_options
 
 from . import store
 from .actions import Context
@@ -81,7 +82,11 @@ class StageResult:
     """(F, h) [N m] hinge bending moment of each recorded frame."""
     warnings: list[str] = field(default_factory=list)
     """Sentences the user should see about a stage that still passes: a utilisation above 1, a member
-    strained beyond its material's elastic range (the solver's ``Report.warnings``)."""
+    strained beyond its material's elastic range (the solver's ``Report.warnings``), an unstable
+    equilibrium, a snap-through, convergence at the round-off floor. Stored with the stage and printed
+    by the CLI: the console says what the file says."""
+    settings: dict = field(default_factory=dict)
+    """Every option of the stage's solver settings as the solve used it, defaults included (resolved)."""
     clearance: dict | None = None
     """The smallest gap between bodies (and obstacles) in the final state and where (physics.clearance);
     None without bodies."""
@@ -245,6 +250,8 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
     warnings: list[str] = []
     ctx = ctx0
     snapped, snap_reason = 0, ""
+    unstable: list[int] = []  # increments whose equilibrium the solver found unstable
+    resolved: dict = {}
     before = ctx0
     good = (ctx0.position, ctx0.director, 0)  # the last converged state: (positions, directors, increment)
     for j in range(1, N + 1):
@@ -253,6 +260,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         settings = settings_for(plan.method, **plan.settings, record_every=plan.record_every, observer=rec)
         if plan.method in ("newton", "arclength") and not _loads_equal(prev_loads, ctx.loads):
             settings.previous_loads = prev_loads
+        resolved = resolved_options(settings)
         rec.offset, rec.current = iterations, j
         state, rep = solve(ctx.model, ctx.supports, ctx.loads,
                            State(position=np.array(start, copy=True), director=d), settings, method=plan.method)
@@ -270,6 +278,8 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         before = ctx
         if rep.converged:
             good = (state.position, state.director, j)
+            if getattr(rep, "stable", None) is False:
+                unstable.append(j)
         elif rep.diverged or not np.all(np.isfinite(state.position)):
             # never store a blown-up state as the stage's result: keep the last converged one
             state = State(position=good[0], director=good[1])
@@ -328,12 +338,26 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
     if converged:
         r.warnings = _dedupe(warnings) + utilisation_warnings(r.max_utilisation, res.hinge_utilisation, ctx.model,
                                                              res.joint_utilisation)
+        if unstable:
+            r.warnings.append(_unstable_warning(unstable, N))
         if snapped:
             r.warnings.append(f"SNAPPED through: {snap_reason}")
     if gap is not None and gap["gap"] < 0:
         r.warnings.append(clash_words(gap) + ("" if ctx.model.contact is not None and ctx.model.contact.enabled
                                               else " (contact is off for this scene)"))
+    r.settings = resolved
     return r, replace(ctx, position=x, director=d)
+
+
+def _unstable_warning(increments: list[int], N: int) -> str:
+    """One sentence for the increments of a stage that ended at an unstable equilibrium."""
+    where = ""
+    if N > 1:
+        where = (f" at the end of increment {increments[0]}/{N}" if len(increments) == 1
+                 else f" at the end of {len(increments)} of {N} increments ({', '.join(map(str, increments[:5]))}"
+                      f"{', ...' if len(increments) > 5 else ''})")
+    return (f"UNSTABLE equilibrium{where}: the Hessian has negative eigenvalues, the state is a saddle of the "
+            f"energy (a straight compressed member? give an imperfection to set the buckling direction)")
 
 
 def clash_words(c: dict) -> str:

@@ -213,6 +213,11 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
             H = system.hessian(x, prob.dof_index)
             if _factor(H, 0.0, None, settings.linear_solver) is not None:
                 return True, x, it, res, "converged", True
+            if scale <= prob.noise:
+                # nothing loaded or stressed beyond round-off: no geometric stiffness, the Hessian is the
+                # material stiffness alone (positive semi-definite), so a failed test is a zero-stiffness mode
+                # or round-off of an ill-conditioned matrix: neutral at worst, never unstable
+                return True, x, it, res, "converged", None
             if escapes >= settings.max_escapes or last:
                 return True, x, it, res, "converged", False
             xe = _escape(system, prob, x, H, step_cap, settings.linear_solver)
