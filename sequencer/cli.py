@@ -3,12 +3,18 @@
 Exit codes of run-scenario: 0 success; 1 a stage diverged, did not converge or
 failed an expectation (earlier stages are kept in the file); 2 invalid input
 (nothing written, an existing output file untouched); 130 interrupted (Ctrl-C): before any stage
-finished nothing is written, later the finished stages are kept (continue with --resume).
+finished nothing is written, later the finished stages are kept (the message prints the command that
+continues the run with --resume).
+
+The output is an HDF5 file (``.h5``/``.hdf5``): the scenario file itself, another name or an existing file
+that is not HDF5 is refused (exit 2) and never overwritten. ``--resume`` without ``-o`` continues the default
+output, results/<scenario file stem>.h5, the file the interrupted run wrote.
 """
 
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
 
@@ -59,7 +65,9 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
                         "for my.yaml, whatever its name: says)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario field by dotted path, e.g. geometry.rods.0.segments=16")
-    p.add_argument("--resume", action="store_true", help="continue from the last completed stage in the output")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from the last completed stage in the output (-o, or the default "
+                        "results/<scenario file stem>.h5)")
     p.add_argument("--quiet", action="store_true", help="print only errors and the final line")
     p.add_argument("--check", action="store_true",
                    help="run the scenario and compare each stage's key numbers with its committed golden values "
@@ -137,7 +145,8 @@ def _run_scenario(args) -> int:
     # the default is named from the scenario file, not its name: (a copy my.yaml of elastica.yaml must not
     # overwrite results/elastica.h5)
     out = Path(args.output) if args.output else Path("results") / f"{Path(args.scenario).stem}.h5"
-    problem = _output_problem(out, explicit=bool(args.output))
+    problem = _output_problem(out, explicit=bool(args.output),
+                              scenario=str(loaded.source.directory / Path(loaded.source.name).name))
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
@@ -179,12 +188,30 @@ def rod_model_lines(model) -> list[str]:
     return out
 
 
-def _output_problem(out: Path, explicit: bool) -> str | None:
-    """Why ``out`` cannot be the output file (None when it can), before anything is solved."""
+HDF5_SUFFIXES = (".h5", ".hdf5", ".he5", ".hdf")
+
+
+def _output_problem(out: Path, explicit: bool, scenario: str | None = None) -> str | None:
+    """Why ``out`` cannot be the output file (None when it can), before anything is solved.
+
+    Refused: a directory or device, the scenario file itself (also through a symlink), a name that is not
+    an HDF5 file name, and an existing file that is not HDF5 (never overwritten: it is someone's data)."""
+    import os
+
+    from .store import is_hdf5, real_path
+
     if out.is_dir():
         return f"-o {out}: is a directory; give a file name, e.g. -o {out / 'run.h5'}"
     if out.exists() and not out.is_file():
         return f"-o {out}: exists and is not a regular file"
+    if scenario is not None and out.exists() and os.path.exists(scenario) and os.path.samefile(out, scenario):
+        return f"-o {out}: is the scenario file itself; give an HDF5 file name, e.g. -o {out.parent / (Path(scenario).stem + '.h5')}"
+    if out.suffix.lower() not in HDF5_SUFFIXES:
+        return (f"-o {out}: not an HDF5 file name (the output is HDF5: give a name ending in .h5, e.g. "
+                f"-o {out.with_suffix('.h5')})")
+    if out.is_file() and out.stat().st_size and not is_hdf5(real_path(out)):
+        return (f"-o {out}: exists and is not an HDF5 file; it would be overwritten, so nothing is run "
+                f"(remove it or choose another name)")
     if explicit and not out.parent.is_dir():
         if out.parent.exists():
             return f"-o {out}: {out.parent} is not a directory"
@@ -232,11 +259,12 @@ def _run_and_report(args, loaded, out: Path, golden_file: Path | None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
     except KeyboardInterrupt:
-        if not finished:
+        kept = bool(finished) or (args.resume and out.is_file())
+        if not kept:
             print(f"\ninterrupted before a stage finished: {out} is unchanged", file=sys.stderr)
         else:
-            print(f"\ninterrupted: finished stages are kept in {out} (marked incomplete); "
-                  f"continue with --resume", file=sys.stderr)
+            print(f"\ninterrupted: finished stages are kept in {out} (marked incomplete); continue with\n"
+                  f"  {resume_command(args, out)}", file=sys.stderr)
         return EXIT_INTERRUPTED
     if not args.quiet and result.stages:
         rows = [_stage_row(r.name, r.solver, r.converged, r.iterations, r.residual, r.wall_s, r.max_displacement,
@@ -251,6 +279,17 @@ def _run_and_report(args, loaded, out: Path, golden_file: Path | None) -> int:
     if golden_file is not None:
         return _check_golden(out, golden_file)
     return EXIT_OK
+
+
+def resume_command(args, out: Path) -> str:
+    """The command line that continues an interrupted run: the scenario, --resume, the output and every
+    --set and --max-nodes given (shell-quoted)."""
+    parts = ["run-scenario", str(args.scenario), "--resume", "-o", str(out)]
+    for o in args.overrides:
+        parts += ["--set", o]
+    if args.max_nodes is not None:
+        parts += ["--max-nodes", str(args.max_nodes)]
+    return " ".join(shlex.quote(p) for p in parts)
 
 
 def _check_golden(out: Path, golden_file: Path) -> int:

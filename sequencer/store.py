@@ -10,7 +10,9 @@ Layout::
                             with framed rods also edge_nodes (t,2), edge_director0 (t,3), hinge_framed (h,),
                             rod_framed (r,), rod_width (r,) [m] (the section width, for ribbons)
     /stages/NN_<name>/      attrs: name, index, solver, converged, reason, iterations, residual, wall_s,
-                            increments, passed, failures, complete (set last)
+                            increments, passed, failures, complete (set last), warnings (the sentences the
+                            console printed, one a line), settings (JSON: every option of the stage's solver
+                            settings as resolved, defaults included; read with read_stage_settings)
         frames/positions    (F,n,3) [m] chunked, gzip;  frames/iteration (F,);  frames/increment (F,)
         frames/axial_force  (F,m) [N], frames/bending_moment (F,h) [N m]: member forces of each frame
         history/residual    (iterations,);  history/kinetic_energy (explicit solvers);  history/increment_end
@@ -41,6 +43,16 @@ holds the old file open keeps reading the old file; a crash leaves at worst a
 stale dot-file. One writer per target: ``.NAME.lock`` beside it is locked
 (``fcntl.flock``) for the whole run, and a second writer is refused with
 :class:`sequencer.errors.OutputError` naming the process that holds it.
+Paths are resolved first (symlinks followed): the lock, the working file
+and the rename act on the real file, so two spellings of one file (a
+symlink) share one lock and a symlinked target stays a symlink. Whoever
+takes the lock afresh removes the working files (``.NAME.*.part``,
+``.snap``) a killed run left: their owner cannot be alive, since it would
+hold the lock. The writer opens its private working file without HDF5's
+own file locking, so a reader that opens it anyway cannot make the writer's
+next reopen fail; readers should read the published target. A write that
+fails (a full disk) is an :class:`OutputError` naming the file, the target
+keeping its last snapshot.
 Resuming copies the target to the working file first, after
 :func:`check_run` found every kept stage whole.
 Datasets hold no times (``track_times=False``), so the same scenario gives
@@ -53,6 +65,7 @@ import json
 
 import contextlib
 import datetime as _dt
+import json
 import os
 import shutil
 from dataclasses import dataclass
@@ -96,6 +109,41 @@ def _lock_path(path: Path) -> Path:
     return path.with_name(f".{path.name}.lock")
 
 
+def real_path(path: str | Path) -> Path:
+    """The file a path names: absolute, symlinks followed (also a dangling one's target)."""
+    return Path(os.path.realpath(path))
+
+
+def _remove_stale(real: Path) -> list[Path]:
+    """Remove the working files (``.NAME.PID.part`` / ``.snap``) of earlier writers of ``real``.
+
+    Called by the holder of a fresh lock: every writer holds the lock while it has working files, so
+    theirs are left by killed runs. Returns the files removed."""
+    gone = []
+    try:
+        names = os.listdir(real.parent)
+    except OSError:
+        return gone
+    head = f".{real.name}."
+    for n in names:
+        if not n.startswith(head) or not (n.endswith(".part") or n.endswith(".snap")):
+            continue
+        if not n[len(head):-5].isdigit():  # only NAME.PID.part: not another file's working files
+            continue
+        try:
+            os.unlink(real.parent / n)
+            gone.append(real.parent / n)
+        except OSError:
+            pass
+    return gone
+
+
+def _write_error(path, e: OSError) -> OutputError:
+    return OutputError(path, f"cannot write: {e.strerror or e}"
+                       + (" (the disk is full)" if getattr(e, "errno", None) == 28 else "")
+                       + "; the file keeps the stages written before")
+
+
 class OutputLock:
     """Exclusive lock of one output file for one writer (re-entrant within a process).
 
@@ -105,8 +153,11 @@ class OutputLock:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self.key = str(Path(os.path.abspath(self.path)))
+        self.real = real_path(self.path)  # one lock per file, whatever its spelling (a symlink)
+        self.key = str(self.real)
         self.held = False
+        self.removed: list[Path] = []
+        """Stale working files of killed runs removed when the lock was taken."""
 
     def acquire(self) -> "OutputLock":
         if self.held:
@@ -119,7 +170,7 @@ class OutputLock:
             _HELD[self.key] = [-1, 1]
             self.held = True
             return self
-        lock = _lock_path(self.path)
+        lock = _lock_path(self.real)
         while True:
             try:
                 fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
@@ -147,6 +198,7 @@ class OutputLock:
         os.write(fd, f"{os.getpid()}\n".encode())
         _HELD[self.key] = [fd, 1]
         self.held = True
+        self.removed = _remove_stale(self.real)
         return self
 
     def release(self) -> None:
@@ -161,7 +213,7 @@ class OutputLock:
         fd = entry[0]
         if fd >= 0:
             try:
-                os.unlink(_lock_path(self.path))
+                os.unlink(_lock_path(self.real))
             except OSError:
                 pass
             os.close(fd)
@@ -240,7 +292,8 @@ class RunWriter:
             except OSError as e:
                 raise OutputError(self.path, f"cannot create its folder: {e.strerror or e}") from None
         self.lock = OutputLock(self.path).acquire()
-        self.work = self.path.with_name(f".{self.path.name}.{os.getpid()}.part")
+        self.real = self.lock.real  # write through a symlink to its target, never replace the link
+        self.work = self.real.with_name(f".{self.real.name}.{os.getpid()}.part")
         try:
             self._open(scenario_text, sha256, version, model, keep_stages)
         except BaseException:
@@ -250,7 +303,7 @@ class RunWriter:
     def _open(self, scenario_text, sha256, version, model, keep_stages) -> None:
         if keep_stages is None:
             try:
-                self.f = h5py.File(self.work, "w", track_order=True)
+                self.f = h5py.File(self.work, "w", track_order=True, locking=False)
             except OSError as e:
                 raise OutputError(self.path, f"cannot write here: {e}") from None
             a = self.f.attrs
@@ -282,8 +335,11 @@ class RunWriter:
             self.f.create_group("stages", track_order=True)
         else:
             check_run(self.path)
-            shutil.copyfile(self.path, self.work)
-            self.f = h5py.File(self.work, "r+")
+            try:
+                shutil.copyfile(self.real, self.work)
+            except OSError as e:
+                raise _write_error(self.path, e) from None
+            self.f = h5py.File(self.work, "r+", locking=False)
             stages = self.f["stages"]
             for key in list(stages):
                 if not stages[key].attrs.get("complete", False) or int(stages[key].attrs["index"]) >= keep_stages:
@@ -292,7 +348,17 @@ class RunWriter:
         self.f.flush()
 
     def write_stage(self, r) -> None:
-        """Write one finished stage (a sequencer.runner.StageResult) as a complete group."""
+        """Write one finished stage (a sequencer.runner.StageResult) as a complete group.
+
+        Raises :class:`OutputError` when it cannot be written (a full disk); the target keeps the stages
+        published before."""
+        try:
+            self._write_stage(r)
+        except OSError as e:
+            raise _write_error(self.path, e) from None
+        self.publish()
+
+    def _write_stage(self, r) -> None:
         g = self.f["stages"].create_group(stage_key(r.index, r.name))
         a = g.attrs
         for k in ("name", "index", "solver", "converged", "reason", "iterations", "residual", "wall_s",
@@ -305,6 +371,8 @@ class RunWriter:
         a["snapped"] = int(getattr(r, "snapped", 0))  # the increment that snapped through, 0: none
         if getattr(r, "snap_reason", ""):
             a["snap_reason"] = r.snap_reason
+        a["warnings"] = "\n".join(getattr(r, "warnings", ()) or ())
+        a["settings"] = json.dumps(getattr(r, "settings", {}) or {}, sort_keys=True)
         c = getattr(r, "clearance", None)
         if c is not None:  # the smallest gap between bodies [m] (inf: nothing near) and where, as JSON
             a["min_clearance"] = float(c["gap"])
@@ -357,31 +425,40 @@ class RunWriter:
         if r.model.joint_count:  # rigid frame joints (A, B, B2, C): which rods are spliced, where joint values sit
             _ds(m, "joint_nodes", r.model.joint_nodes)
         a["complete"] = True
-        self.publish()
 
     def finish(self) -> None:
-        self.f.attrs["complete"] = True
+        try:
+            self.f.attrs["complete"] = True
+        except OSError as e:
+            raise _write_error(self.path, e) from None
         self.publish()
 
     def publish(self) -> None:
-        """Replace the target by a snapshot of the working file (closed, copied, synced, renamed)."""
-        self.f.close()
-        snap = self.path.with_name(f".{self.path.name}.{os.getpid()}.snap")
+        """Replace the target by a snapshot of the working file (closed, copied, synced, renamed).
+
+        Through a symlink the link's target is replaced (the link stays). A failed write (a full disk)
+        leaves the target as it was and raises :class:`OutputError`."""
+        snap = self.real.with_name(f".{self.real.name}.{os.getpid()}.snap")
         try:
+            self.f.close()
             shutil.copyfile(self.work, snap)
             with open(snap, "rb+") as fh:
                 os.fsync(fh.fileno())
-            os.replace(snap, self.path)
+            os.replace(snap, self.real)
+        except OSError as e:
+            raise _write_error(self.path, e) from None
         finally:
             if snap.exists():
                 snap.unlink()
-        self.f = h5py.File(self.work, "r+")
+        self.f = h5py.File(self.work, "r+", locking=False)
 
     def close(self) -> None:
         """Close and remove the working file (the target keeps the last snapshot) and release the lock."""
         try:
             if self.f is not None and self.f.id.valid:
                 self.f.close()
+        except OSError:  # a full disk fails the flush on close: the working file is removed anyway
+            pass
         finally:
             try:
                 self.work.unlink()
@@ -450,6 +527,23 @@ def read_run(path: str | Path) -> tuple[dict, list[StageInfo]]:
                 stages.append(StageInfo(key, a))
     stages.sort(key=lambda s: s.attrs["index"])
     return attrs, stages
+
+
+def read_stage_settings(path: str | Path, key: str) -> dict | None:
+    """The resolved solver settings of one stage ({"tol": 1e-08, "max_iter": 100, ...}, every option the
+    solve used, defaults included), or None for a file written before they were stored
+    (:class:`DamagedRunError` when the file is unreadable or the stored text is not a JSON mapping)."""
+    with _reading(path), _open_run(path) as f:
+        text = _py(f["stages"][key].attrs.get("settings", ""))
+    if not text:
+        return None
+    try:
+        out = json.loads(text)
+    except ValueError:
+        out = None
+    if not isinstance(out, dict):
+        raise DamagedRunError(path, f"damaged: stage {key} has unreadable settings")
+    return out
 
 
 def read_stage(path: str | Path, key: str) -> dict[str, np.ndarray]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import h5py
+import numpy as np
 import pytest
 
 from review.cli import main as scenario_history_main
@@ -153,10 +154,12 @@ def test_ctrl_c_before_the_first_stage_finished_leaves_the_output_unchanged(cwd,
         raise KeyboardInterrupt
 
     monkeypatch.setattr(sequencer.runner, "run", interrupted)
-    (cwd / "old.h5").write_bytes(b"keep me")
+    with h5py.File(cwd / "old.h5", "w") as f:  # an earlier result (an existing file that is not HDF5 is refused)
+        f["keep"] = np.arange(3)
+    before = (cwd / "old.h5").read_bytes()
     assert run_scenario_main(["elastica.yaml", "-o", "old.h5", "--quiet"]) == 130
     assert "interrupted before a stage finished: old.h5 is unchanged" in capsys.readouterr().err
-    assert (cwd / "old.h5").read_bytes() == b"keep me"
+    assert (cwd / "old.h5").read_bytes() == before
 
 
 def test_scenario_history_stage_filters_plot_and_export(cwd, capsys):
