@@ -296,6 +296,12 @@ class RunWriter:
         self.work = self.real.with_name(f".{self.real.name}.{os.getpid()}.part")
         try:
             self._open(scenario_text, sha256, version, model, keep_stages)
+        except OutputError:
+            self.close()
+            raise
+        except OSError as e:  # a full disk while writing the header
+            self.close()
+            raise _write_error(self.path, e) from None
         except BaseException:
             self.close()
             raise

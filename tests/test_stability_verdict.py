@@ -119,3 +119,23 @@ def test_the_console_says_what_the_file_records(text, stage, phrase, tmp_path, c
         for w in lines:  # each once, in words
             assert err.count(f"warning: stage {index} {name!r}: {w}\n") == 1, (w, err)
     assert not stored["00_" + ("pins" if text is COLUMN else "pin")]  # the force-free stage: nothing to say
+
+
+def test_the_pavilions_force_free_lay_flat_stage_is_never_called_unstable(monkeypatch):
+    """Stage 0 of the pavilion (strips laid flat and pinned, nothing loaded) on a machine whose round-off
+    tips the unshifted positive-definiteness test of its ill-conditioned Hessian: still not unstable."""
+    import json
+
+    from physics.solvers import newton
+    from sequencer import load_scenario
+    from sequencer.golden import golden_path
+    from sequencer.runner import run_stage
+
+    real = newton._factor
+    monkeypatch.setattr(newton, "_factor", lambda H, mu, D, backend="auto": None if mu == 0 else
+                        real(H, mu, D, backend))
+    fast = json.loads(golden_path("pavilion.yaml").read_text())["overrides"]  # 4 segments per piece
+    loaded = load_scenario("pavilion.yaml", fast)
+    r, _ = run_stage(loaded, 0, loaded.compiled.initial)
+    assert r.converged and r.max_displacement == 0.0, r.reason
+    assert "UNSTABLE" not in r.reason and not any("UNSTABLE" in w for w in r.warnings), (r.reason, r.warnings)
