@@ -164,6 +164,9 @@ def _run_scenario(args) -> int:
     except OutputError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
+    if lock.removed and not args.quiet:
+        print(f"removed {len(lock.removed)} working file(s) of an earlier run of {out} that was killed: "
+              + ", ".join(p.name for p in lock.removed), flush=True)
     # --resume onto a damaged or foreign file: refused by runner.run (store.check_run) before anything is written
     if args.resume and not out.exists() and not args.quiet:
         print(f"{out} does not exist yet: nothing to resume, starting from the first stage", flush=True)

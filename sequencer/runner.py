@@ -260,7 +260,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         settings = settings_for(plan.method, **plan.settings, record_every=plan.record_every, observer=rec)
         if plan.method in ("newton", "arclength") and not _loads_equal(prev_loads, ctx.loads):
             settings.previous_loads = prev_loads
-        resolved = resolved_options(settings)
+        resolved = {**resolved_options(settings), "record_every": settings.record_every}
         rec.offset, rec.current = iterations, j
         state, rep = solve(ctx.model, ctx.supports, ctx.loads,
                            State(position=np.array(start, copy=True), director=d), settings, method=plan.method)

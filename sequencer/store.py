@@ -503,10 +503,26 @@ def _reading(path):
         raise DamagedRunError(path, f"damaged or unreadable HDF5 file ({type(e).__name__}: {e})") from None
 
 
+def working_file_of(path: str | Path) -> str | None:
+    """The published file's name when ``path`` is a writer's private working file (``.NAME.PID.part`` or
+    ``.snap``), else None."""
+    name = Path(path).name
+    for tail in (".part", ".snap"):
+        if name.startswith(".") and name.endswith(tail):
+            stem, _, pid = name[1:-len(tail)].rpartition(".")
+            if stem and pid.isdigit():
+                return stem
+    return None
+
+
 def _open_run(path: str | Path):
     path = Path(path)
     if not path.is_file():
         raise DamagedRunError(path, "no such file" if not path.exists() else "not a regular file")
+    published = working_file_of(path)
+    if published is not None:  # written to while it is read: read the published snapshot instead
+        raise DamagedRunError(path, f"the private working file of a run (in progress or killed); read the "
+                                    f"published file {path.with_name(published)}")
     if not h5py.is_hdf5(str(path)):
         raise DamagedRunError(path, "not an HDF5 file")
     return h5py.File(path, "r")

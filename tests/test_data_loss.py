@@ -142,7 +142,8 @@ ROWS = [
         setup=_held_through_a_symlink, check=lambda d: (d / "link.h5").is_symlink() and not (d / "real/out.h5").exists()),
     Row("write-through-a-symlink", ["-o", "link.h5"], 0, "wrote link.h5", setup=_symlinked_output,
         check=_check_symlink_kept),
-    Row("stale-working-files-of-a-killed-run", ["-o", "out.h5"], 0, "wrote out.h5", setup=_stale_files,
+    Row("stale-working-files-of-a-killed-run", ["-o", "out.h5"], 0,
+        "removed 2 working file(s) of an earlier run of out.h5 that was killed", setup=_stale_files,
         check=_check_stale_removed),
     Row("disk-full-during-the-run", ["-o", "out.h5"], 2, "No space left on device (the disk is full)",
         setup=_disk_full_after_stage_0, check=_check_first_stage_kept),
@@ -202,3 +203,17 @@ def test_a_reader_of_the_working_file_does_not_stop_the_writer(tmp_path):
     with h5py.File(out, "r") as f:
         assert run(load_scenario("elastica.yaml"), out).ok
         assert f.attrs["complete"]
+
+
+def test_scenario_history_reads_the_published_file_not_the_working_file(tmp_path, capsys):
+    from review.cli import main as scenario_history_main
+    from sequencer import load_scenario, run
+
+    out = tmp_path / "out.h5"
+    assert run(load_scenario("elastica.yaml"), out).ok
+    work = tmp_path / f".out.h5.{os.getpid()}.part"
+    work.write_bytes(out.read_bytes())  # as a writer's working file would be
+    assert scenario_history_main([str(work)]) == 2
+    err = capsys.readouterr().err
+    assert "private working file of a run" in err and f"read the published file {out}" in err, err
+    assert scenario_history_main([str(out)]) == 0

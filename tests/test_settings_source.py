@@ -52,7 +52,8 @@ def test_every_stage_stores_its_resolved_settings(tmp_path):
     for info in infos:
         plan = loaded.compiled.stages[info.attrs["index"]]
         stored = store.read_stage_settings(out, info.key)
-        assert stored == resolved_options(settings_for(plan.method, **plan.settings))
+        assert stored == {**resolved_options(settings_for(plan.method, **plan.settings)),
+                          "record_every": plan.record_every}
         assert stored["tol"] == loaded.spec.solver.tol  # what golden.stage_scales needs
         assert stored["max_escapes"] == 3  # a default the scenario never names is stored too
     assert store.read_stage_settings(out, infos[1].key)["max_cutbacks"] == 5
