@@ -43,6 +43,7 @@ makes it exact to first order), and the Hessian through it is Gauss-Newton
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -143,12 +144,31 @@ class ContactBodies:
     segment_joint: sp.csr_matrix
     vertex_segment: np.ndarray
     vertex_end: np.ndarray
+    segment_chain: np.ndarray = None
+    """(s,) int: segments of one chain (a rod's centreline, or one fibre of a ribbon) share a number and
+    follow each other in order."""
+    segment_open: np.ndarray = None
+    """(s,) bool: the segment's rod is not a closed loop."""
     rod_body: tuple[str, ...] = ()
     """(r,) per rod: "tube d=...", "ribbon b x t, k fibres" or "none (...)", in words."""
 
     @property
     def segment_count(self) -> int:
         return int(self.segment_nodes.shape[0])
+
+    @cached_property
+    def joint_table(self) -> np.ndarray:
+        """(s, k) the joints each segment lies near, dense and padded with -1 (k is small: a segment is near
+        the few joints within its reach)."""
+        S = self.segment_joint.tocsr()
+        counts = np.diff(S.indptr)
+        k = int(counts.max()) if counts.size else 0
+        J = np.full((self.segment_count, k), -1, np.int64)
+        if k:
+            rows = np.repeat(np.arange(self.segment_count), counts)
+            col = np.arange(S.indices.size) - np.repeat(S.indptr[:-1], counts)
+            J[rows, col] = S.indices
+        return J
 
 
 @dataclass(frozen=True)
@@ -206,9 +226,13 @@ def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBod
             edges = np.full(k, -1, np.int64)
             radius = t / 2
             words.append(f"tube d = {t * 1e3:.4g} mm")
-        reach = max(np.pi * max(2 * radius, w if ribbon else 0.0), 1e-12)
+        # neighbours along the rod never touch: within pi times its thickness (or width) a rod cannot fold
+        # back onto itself, and a segment's neighbour's neighbour is never a contact partner
+        seg_len = np.diff(arc)
+        reach = max(np.pi * max(2 * radius, w if ribbon else 0.0), 1.5 * float(seg_len.max()), 1e-12)
         for o in offsets:
-            blocks.append(dict(nodes=np.column_stack([a, b]), edge=edges if ribbon else np.full(k, -1, np.int64),
+            blocks.append(dict(chain=np.full(k, len(blocks), np.int64), open=np.full(k, not closed),
+                               nodes=np.column_stack([a, b]), edge=edges if ribbon else np.full(k, -1, np.int64),
                                offset=np.full(k, o), radius=np.full(k, radius), rod=np.full(k, r, np.int64),
                                arc=np.column_stack([arc[:-1], arc[1:]]), reach=np.full(k, reach),
                                length=np.full(k, length), closed=np.full(k, closed)))
@@ -232,7 +256,8 @@ def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBod
     return ContactBodies(segment_nodes=seg_nodes, segment_edge=cat["edge"], segment_offset=cat["offset"],
                          segment_radius=cat["radius"], segment_rod=cat["rod"], segment_arc=cat["arc"],
                          segment_reach=cat["reach"], segment_joint=S, vertex_segment=verts[0],
-                         vertex_end=verts[1], rod_body=tuple(words))
+                         vertex_end=verts[1], segment_chain=cat["chain"], segment_open=cat["open"],
+                         rod_body=tuple(words))
 
 
 def _near_joints(seg_nodes, cat, joint_nodes, n) -> sp.csr_matrix:
@@ -435,6 +460,9 @@ def _project_psd(H: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------- the term
+_NONE_I = np.zeros(0, np.int64)
+_NONE_F = np.zeros(0)
+
 @dataclass
 class _Pairs:
     """Active pairs at one configuration: segment pairs (i, j) and vertex-obstacle pairs."""
@@ -479,6 +507,16 @@ class Contact:
         """Project each pair's Hessian to positive semi-definite (off only to test the exact Hessian)."""
         self._cache_key = None
         self._cache = None
+        self._joints = bodies.joint_table
+        # neighbour lists (Verlet's skin): the segment pairs within ``skin`` of touching at a reference
+        # configuration, each valid while no segment end has moved more than a quarter of the skin since;
+        # the last few are kept, since a line search evaluates points on both sides of where it started
+        seg = bodies.segment_arc[:, 1] - bodies.segment_arc[:, 0]
+        self.skin_min = max(2.0 * self.r_max, 0.5 * float(np.median(seg)) if seg.size else 0.0, 1e-12)
+        self.skin = self.skin_min
+        self._lists: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self.list_skin = self.skin
+        """The skin of the neighbour list last returned by ``_neighbours``."""
 
     # ------------------------------------------------------------ pairs
     def _candidates(self, ends: np.ndarray, reach: np.ndarray) -> np.ndarray:
@@ -498,7 +536,32 @@ class Contact:
         i, j = pairs[:, 0], pairs[:, 1]
         overlap = np.all((lo[i] <= hi[j]) & (lo[j] <= hi[i]), axis=1)
         pairs = pairs[overlap]
-        return self._exclude(pairs)
+        pairs = self._exclude(pairs)
+        return self._straight_enough(ends, pairs, reach)
+
+    def _straight_enough(self, ends: np.ndarray, pairs: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """Drop pairs of one chain of segments (a rod's centreline or one fibre) that cannot come within
+        reach: where the tangent turns by T < 90 degrees in all between them, every tangent lies within T
+        of the first, so two points an arc s apart are at least s cos T apart."""
+        b = self.bodies
+        chain = b.segment_chain
+        if not pairs.size:
+            return pairs
+        i, j = pairs[:, 0], pairs[:, 1]
+        same = (chain[i] == chain[j]) & b.segment_open[i]
+        if not same.any():
+            return pairs
+        t = ends[:, 1] - ends[:, 0]
+        t /= np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+        cos = np.einsum("ij,ij->i", t[:-1], t[1:])
+        turn = np.where(chain[:-1] == chain[1:], np.arccos(np.clip(cos, -1.0, 1.0)), 0.0)
+        C = np.concatenate([[0.0], np.cumsum(turn)])
+        lo_, hi_ = np.minimum(i, j), np.maximum(i, j)
+        T = C[hi_] - C[lo_]
+        arc = b.segment_arc
+        s = np.maximum(arc[hi_, 0] - arc[lo_, 1], 0.0)
+        far = same & (T < 0.5 * np.pi * 0.99) & (s * np.cos(np.minimum(T, 0.5 * np.pi)) > reach[i] + reach[j])
+        return pairs[~far]
 
     def _exclude(self, pairs: np.ndarray) -> np.ndarray:
         b = self.bodies
@@ -520,10 +583,13 @@ class Contact:
         if not self.settings.self_contact:
             near |= same
         keep = ~(share | near)
-        if b.segment_joint.shape[1]:
-            S = b.segment_joint
-            joint = np.asarray(S[i].multiply(S[j]).sum(axis=1)).ravel() > 0
-            keep &= ~joint
+        J = self._joints
+        if J.shape[1]:
+            other = keep & ~same
+            ii, jj = i[other], j[other]
+            ja, jb = J[ii], J[jj]
+            hit = ((ja[:, :, None] == jb[:, None, :]) & (ja[:, :, None] >= 0)).any(axis=(1, 2))
+            keep[np.flatnonzero(other)[hit]] = False
         del rod_len
         return pairs[keep]
 
@@ -538,16 +604,45 @@ class Contact:
             self._cache_key, self._cache = key, out
         return out
 
+    def _neighbours(self, ends: np.ndarray) -> np.ndarray:
+        """The candidate segment pairs for gaps below the activation distance: the neighbour list, rebuilt
+        when a segment end has moved more than a quarter of its skin since it was built."""
+        for k, (ref, pairs, skin) in enumerate(self._lists):
+            d = ends - ref
+            if float(np.einsum("ijk,ijk->ij", d, d).max(initial=0.0)) <= (0.25 * skin) ** 2:
+                if k:
+                    self._lists.insert(0, self._lists.pop(k))
+                self.list_skin = skin
+                return pairs
+        r = self.bodies.segment_radius
+        pairs = self._candidates(ends, r + self.g_hat_rel * 2 * r + 0.5 * self.skin)
+        self._lists.insert(0, (ends.copy(), pairs, self.skin))
+        del self._lists[4:]
+        self.list_skin = self.skin
+        # the next list: a wider skin while nothing is near (fewer rebuilds as the bodies move), a narrower
+        # one when the list grows long
+        if not pairs.size:
+            lo, hi = ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
+            self.skin = min(2.0 * self.skin, max(0.25 * float(np.linalg.norm(hi - lo)), self.skin_min))
+        elif pairs.shape[0] > 4 * self.bodies.segment_count:
+            self.skin = max(0.5 * self.skin, self.skin_min)
+        return pairs
+
     def _pairs_at(self, ends: np.ndarray, extra: float = 0.0) -> _Pairs:
         b = self.bodies
         r = b.segment_radius
         g_hat_seg = self.g_hat_rel * 2 * r
-        cand = self._candidates(ends, r + g_hat_seg + extra)
-        i, j = cand[:, 0], cand[:, 1]
-        dist, *_ = segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])
-        gap = dist - r[i] - r[j]
-        g_hat = self.g_hat_rel * (r[i] + r[j])
-        active = gap < g_hat + extra
+        cand = self._neighbours(ends) if extra == 0.0 else self._candidates(ends, r + g_hat_seg + extra)
+        if cand.size:
+            i, j = cand[:, 0], cand[:, 1]
+            dist, *_ = segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])
+            gap = dist - r[i] - r[j]
+            active = gap < self.g_hat_rel * (r[i] + r[j]) + extra
+            cand, gap = cand[active], gap[active]
+        else:
+            gap = np.zeros(0)
+        if not self.obstacles:
+            return _Pairs(cand, gap, _NONE_I, _NONE_I, _NONE_F)
         verts, obst, vgap = [], [], []
         if self.obstacles:
             p = ends[b.vertex_segment, b.vertex_end]
@@ -560,7 +655,7 @@ class Contact:
                 obst.append(np.full(hit.size, k, np.int64))
                 vgap.append(g[hit])
         cat = (lambda a, dt: np.concatenate(a).astype(dt) if a else np.zeros(0, dt))
-        return _Pairs(cand[active], gap[active], cat(verts, np.int64), cat(obst, np.int64), cat(vgap, float))
+        return _Pairs(cand, gap, cat(verts, np.int64), cat(obst, np.int64), cat(vgap, float))
 
     # ------------------------------------------------------------ energy and derivatives
     def energy(self, X: np.ndarray) -> float:
@@ -670,8 +765,16 @@ class Contact:
         if not np.any(move > 0):
             return 1.0
         r = b.segment_radius
+        big = float(move.max())
+        if self._free_path(V0, big):
+            return 1.0
         alpha = 1.0
-        cand = self._candidates(np.concatenate([V0, V1], axis=1), r + self.g_hat_rel * 2 * r)
+        self._neighbours(V0)
+        if big < 0.2 * self.list_skin:
+            # every pair that can come near within this step is in the neighbour list (see _free_path)
+            cand = self._neighbours(V0)
+        else:
+            cand = self._candidates(np.concatenate([V0, V1], axis=1), r + self.g_hat_rel * 2 * r)
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]
             lp = move[i] + move[j]
@@ -700,6 +803,29 @@ class Contact:
 
                 alpha = min(alpha, _accd(vgap, lp[near], keep, near.size))
         return alpha
+
+    def _free_path(self, V0: np.ndarray, big: float) -> bool:
+        """Whether no segment end moving at most ``big`` from ends V0 can close any gap below a tenth of
+        itself. A pair outside the neighbour list valid at V0 is more than half a skin apart (the list holds
+        every pair within a skin of its reference, which lies within a quarter skin of V0), and a step
+        closes a gap by at most twice its largest move: below a fifth of the skin only listed pairs count."""
+        b = self.bodies
+        r = b.segment_radius
+        cand = self._neighbours(V0)
+        if big >= 0.2 * self.list_skin:
+            return False
+        if cand.size:
+            i, j = cand[:, 0], cand[:, 1]
+            dist, *_ = segment_distance(V0[i, 0], V0[i, 1], V0[j, 0], V0[j, 1])
+            if float((dist - r[i] - r[j]).min()) * 0.9 <= 2 * big:
+                return False
+        if self.obstacles:
+            p = V0[b.vertex_segment, b.vertex_end]
+            rv = r[b.vertex_segment]
+            for ob in self.obstacles:
+                if float((ob.signed_distance(p)[0] - rv).min()) * 0.9 <= big:
+                    return False
+        return True
 
     def clearance(self, X: np.ndarray, search: float | None = None) -> dict:
         """The smallest gap between bodies (and with obstacles) at X and where: a dict with ``gap`` [m]
