@@ -56,8 +56,8 @@ def main(argv: list[str] | None = None) -> int:
                         "them, and for strips (framed rods) also writes OUT.ribbons.h5 beside it: the derived "
                         "ribbon corners of every frame (the run file is only read)")
     p.add_argument("--html", metavar="OUT.html",
-                   help="write a self-contained interactive 3D viewer (needs plotly; a bare file name goes "
-                        "next to RUN)")
+                   help="write a self-contained interactive 3D viewer of every stage, open on the first (with "
+                        "--stage on that one; needs plotly; a bare file name goes next to RUN)")
     p.add_argument("--animate", nargs=2, metavar=("STAGE", "OUT.gif"),
                    help="animate a stage's distinct frames as a GIF, one colour scale ending at the stage's "
                         "peak (a bare file name goes next to RUN)")
@@ -175,7 +175,8 @@ def _review(args, path: Path) -> int:
         from .viewer import ViewerUnavailable, write_html
 
         try:
-            out = write_html(run, beside(path, args.html))
+            opening = next((k for k, st in enumerate(run.stages) if st.key == stages[0].key), 0) if args.stage else 0
+            out = write_html(run, beside(path, args.html), opening)
             print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
         except ViewerUnavailable as e:
             print(f"error: {e}", file=sys.stderr)

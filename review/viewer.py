@@ -19,6 +19,7 @@ drawn exactly as before (lines only).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -152,11 +153,15 @@ CAMERA_EYE = dict(x=0.9, y=-1.1, z=0.6)
 """The first camera (scene units: the box of :func:`scene_box`, its largest side 1): the whole box in view."""
 
 
-def build_figure(run: Run):
+def build_figure(run: Run, opening: int = 0):
+    """The viewer's figure, showing stage ``opening`` (its index in ``run.stages``) at its final state."""
     go, make_subplots = _plotly()
     stages = run.stages
     if not stages:
         raise ValueError(f"{run.path}: no finished stages to show")
+    if not -len(stages) <= opening < len(stages):
+        raise ValueError(f"{run.path}: no stage {opening} to open on ({len(stages)} stages)")
+    opening %= len(stages)
     labels = [final_field(run, s)[2] for s in stages]
     label = max(labels, key=lambda t: "combined" in t)
     frames = {s.key: _stage_frames(run, s) for s in stages}
@@ -221,14 +226,17 @@ def build_figure(run: Run):
 
     fig = make_subplots(rows=2, cols=1, specs=[[{"type": "scene"}], [{"type": "table"}]],
                         row_heights=[0.8, 0.2], vertical_spacing=0.02)
-    first = stages[0]  # open on the first stage, final state
+    first = stages[opening]  # open on this stage, final state
     t0 = traces(first, frames[first.key][-1])
     fig.add_trace(go.Scatter3d(mode="lines", name="bending", hoverinfo="skip", showlegend=False,
                                **{**t0[0], "line": {**t0[0]["line"], "showscale": not framed}}), row=1, col=1)
     fig.add_trace(go.Scatter3d(mode="lines", name="axial force", hoverinfo="skip", showlegend=False, visible=False,
                                **{**t0[1], "line": {**t0[1]["line"], "showscale": not framed}}), row=1, col=1)
-    fig.add_trace(go.Scatter3d(mode="markers", name="supports", marker=dict(size=4, color="black", symbol="diamond"),
-                               **t0[2]), row=1, col=1)
+    # supports: smaller and translucent where there are many, so a ring of clamps stays a ring of marks
+    many = max(int(s.supported.size) for s in stages) > 60
+    fig.add_trace(go.Scatter3d(mode="markers", name="supports", marker=dict(
+        size=2.5 if many else 4, color="rgba(0,0,0,0.55)" if many else "black", symbol="diamond"), **t0[2]),
+        row=1, col=1)
     if framed:  # the strips as ribbons, coloured like the members; their colour bars stand for the lines too
         faces = layout.faces  # once: frames carry vertices and colours
         fig.add_trace(go.Mesh3d(name="ribbons", showscale=True, **t0[3], **faces, **mesh_style), row=1, col=1)
@@ -263,8 +271,9 @@ def build_figure(run: Run):
         buttons.append(dict(method="animate", label=s.key, args=[[f"{s.key}/{len(frames[s.key]) - 1}"], jump]))
     fig.frames = plot_frames
     ticks = dict(size=10) if len(steps) <= SLIDER_TICK_LABELS else dict(size=10, color="rgba(0,0,0,0)")
-    sliders = [dict(active=len(frames[first.key]) - 1, steps=steps, x=0.07, len=0.86, y=0.235, yanchor="bottom",
-                    font=ticks, currentvalue=dict(prefix="", font=dict(size=12)), pad=dict(t=0, b=0))]
+    start = sum(len(frames[s.key]) for s in stages[:opening + 1]) - 1
+    sliders = [dict(active=start, steps=steps, x=0.07, len=0.86, y=0.235, yanchor="bottom",
+                    font=ticks, currentvalue=dict(prefix="", font=dict(size=12, color="#333")), pad=dict(t=0, b=0))]
     # the first camera frames the whole model: every stage's shown frames (and ribbons) in one box
     pts = []
     for s in stages:
@@ -283,7 +292,7 @@ def build_figure(run: Run):
         title=dict(text=f"{run.scenario_name}: {len(stages)} stages", x=0.01, y=0.99),
         sliders=sliders,
         updatemenus=[dict(type="dropdown", buttons=buttons, x=0.0, y=1.0, xanchor="left", yanchor="top",
-                          active=0, showactive=True),
+                          active=opening, showactive=True),
                      dict(type="dropdown", buttons=colour_buttons, x=0.25, y=1.0, xanchor="left", yanchor="top",
                           showactive=True)],
         scene=dict(aspectmode="manual", aspectratio=aspect, camera=dict(eye=CAMERA_EYE, up=dict(x=0, y=0, z=1)),
@@ -297,11 +306,18 @@ def build_figure(run: Run):
     return fig
 
 
-def write_html(run: Run, out: str | Path) -> Path:
-    """Write the viewer (one file, plotly.js embedded, no network needed to view it)."""
-    fig = build_figure(run)
+def write_html(run: Run, out: str | Path, opening: int = 0) -> Path:
+    """Write the viewer (one file, plotly.js embedded, no network needed to view it), open on stage
+    ``opening`` (the first by default)."""
+    fig = build_figure(run, opening)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.write_html(str(out), include_plotlyjs=True, full_html=True, auto_play=False,
+    # on load, show the opening frame through the slider's own command, so the slider and the stage menu
+    # name it (plotly binds both to the animation's current frame)
+    name = fig.layout.sliders[0].steps[fig.layout.sliders[0].active].args[0][0]
+    post = ("var gd = document.getElementById('{plot_id}');\n"
+            f"Plotly.animate(gd, [{json.dumps(name)}], {{mode: 'immediate', frame: {{duration: 0, redraw: true}}, "
+            "transition: {duration: 0}});")
+    fig.write_html(str(out), include_plotlyjs=True, full_html=True, auto_play=False, post_script=post,
                    config={"displaylogo": False, "responsive": True})
     return out

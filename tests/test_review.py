@@ -170,9 +170,15 @@ def test_html_viewer_in_headless_chromium(elastica_run, tmp_path):
     rgb, errors = _screenshot(html, tmp_path)
     assert not errors, errors
     assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 50  # not blank
-    # the 3D view (WebGL) drew the strip: bright plasma-yellow pixels of the most utilised members
-    yellow = (rgb[..., 0] > 200) & (rgb[..., 1] > 190) & (rgb[..., 2] < 90)
-    assert yellow[: int(0.6 * rgb.shape[0]), : int(0.85 * rgb.shape[1])].sum() > 20
+    yellow = lambda rgb: (rgb[..., 0] > 200) & (rgb[..., 1] > 190) & (rgb[..., 2] < 90)  # noqa: E731
+    view = (slice(0, int(0.6 * rgb.shape[0])), slice(0, int(0.85 * rgb.shape[1])))
+    # it opens on the first stage (pin-ends: unloaded, no member yellow); with --stage on the buckle, where
+    # the 3D view (WebGL) draws the strip's most utilised members bright plasma-yellow
+    assert yellow(rgb)[view].sum() == 0
+    assert scenario_history_main([str(elastica_run), "--stage", "buckle", "--html", str(html)]) == 0
+    rgb, errors = _screenshot(html, tmp_path)
+    assert not errors, errors
+    assert yellow(rgb)[view].sum() > 20
 
 
 # --------------------------------------------------------------- Rhino
