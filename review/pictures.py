@@ -27,7 +27,7 @@ from typing import Callable
 
 import numpy as np
 
-from .stored import (COMBINED_LABEL, Ring, Run, StageData, directors_or_final, final_field, frame_fields,
+from .stored import (Ring, Run, StageData, directors_or_final, final_field, frame_fields,
                      frames_or_final, ribbons, ring_of, rod_strips, shown_frames, stage_peak)
 
 VIEWS = [("top (x-y)", 0, 1), ("front (x-z)", 0, 2), ("side (y-z)", 1, 2)]

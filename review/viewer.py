@@ -253,7 +253,8 @@ def build_figure(run: Run, opening: int = 0):
              ["yes" if x["converged"] else "NO" for x in a],
              [int(x["iterations"]) for x in a], [f"{x['residual']:.2e}" for x in a],
              [f"{x['wall_s']:.2f}" for x in a], [f"{x['max_displacement']:.4g}" for x in a],
-             [f"{x['max_reaction']:.4g}" for x in a], [tables.util_cell(x.get("max_utilisation", float("nan"))) for x in a]]
+             [f"{x['max_reaction']:.4g}" for x in a],
+             [tables.util_cell(x.get("max_utilisation", float("nan"))) for x in a]]
     fig.add_trace(go.Table(header=dict(values=head, fill_color="#dde4ee"), cells=dict(values=cells)), row=2, col=1)
 
     # one slider over every stage's frames; the stage menu jumps to a stage's final state. Both animate to a
