@@ -67,6 +67,8 @@ class Obstacle:
     half_size: np.ndarray = field(default_factory=lambda: np.zeros(3))
     axes: np.ndarray = field(default_factory=lambda: np.eye(3))
     name: str = "obstacle"
+    friction: float | None = None
+    """Coulomb's coefficient between the bodies and this obstacle (None: the scene's)."""
 
     def __post_init__(self) -> None:
         if self.kind not in OBSTACLE_KINDS:
@@ -179,7 +181,9 @@ class ContactSettings:
     activation distance g_hat as a fraction of each pair's contact distance r_a + r_b (the largest error
     of a contact gap). stiffness: barrier stiffness kappa [N/m]; None adapts it to the scene's force
     scale (kappa g_hat = force scale: a contact force of that size sits at about half of g_hat).
-    fibres: lines across a ribbon's width. self_contact: a rod touches itself.
+    fibres: lines across a ribbon's width. self_contact: a rod touches itself. friction: Coulomb's
+    coefficient between bodies (obstacles may have their own). slip: the sliding distance, as a fraction of
+    the contact distance, below which friction is smoothed from stick to slip (IPC's epsilon_v h).
     """
 
     enabled: bool = True
@@ -187,6 +191,8 @@ class ContactSettings:
     stiffness: float | None = None
     fibres: int = 3
     self_contact: bool = True
+    friction: float = 0.0
+    slip: float = 1e-3
 
 
 def _rod_arc(P: np.ndarray, nodes: np.ndarray, closed: bool) -> tuple[np.ndarray, float]:
@@ -448,6 +454,15 @@ def barrier(g: np.ndarray, g_hat: np.ndarray, kappa: float, order: int = 0) -> n
     return np.where(g >= g_hat, 0.0, out)
 
 
+def _tangent_basis(n: np.ndarray) -> np.ndarray:
+    """(p, 3, 2) two unit vectors spanning the plane normal to each unit vector n (p, 3)."""
+    a = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    t1 = np.cross(n, a)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(n, t1)
+    return np.stack([t1, t2], axis=2)
+
+
 def _project_psd(H: np.ndarray) -> np.ndarray:
     """Each symmetric block with its negative eigenvalues set to zero."""
     if not H.size:
@@ -657,11 +672,122 @@ class Contact:
         cat = (lambda a, dt: np.concatenate(a).astype(dt) if a else np.zeros(0, dt))
         return _Pairs(cand, gap, cat(verts, np.int64), cat(obst, np.int64), cat(vgap, float))
 
-    # ------------------------------------------------------------ energy and derivatives
-    def energy(self, X: np.ndarray) -> float:
-        pr = self.pairs(X)
+    # ------------------------------------------------------------ friction (lagged)
+    @property
+    def has_friction(self) -> bool:
+        mus = [self.settings.friction] + [o.friction for o in self.obstacles if o.friction is not None]
+        return any(m > 0 for m in mus)
+
+    def lag(self, X_slide: np.ndarray, X_forces: np.ndarray | None = None) -> float:
+        """Fix friction's lagged state (Li et al. 2020, sec. 5: lagged dissipative potential): the contacts
+        active at X_forces (default X_slide), their normal forces, closest points and tangent planes; sliding
+        is measured from X_slide. Returns the largest normal force [N] (0 without friction or contact)."""
+        self.friction = None
+        if not self.has_friction:
+            return 0.0
+        Xf = X_slide if X_forces is None else X_forces
+        pr = self.pairs(Xf)
         if not pr.seg.size and not pr.vert.size:
             return 0.0
+        b = self.bodies
+        r = b.segment_radius
+        E = _Frame(b, Xf, self.n, self.edge_rest_length, jacobian=False).ends
+        E0 = _Frame(b, X_slide, self.n, self.edge_rest_length, jacobian=False).ends
+        out = {}
+        if pr.seg.size and self.settings.friction > 0:
+            i, j = pr.seg[:, 0], pr.seg[:, 1]
+            dist, s_, t_, _, _, delta = segment_distance(E[i, 0], E[i, 1], E[j, 0], E[j, 1])
+            g_hat = self.g_hat_rel * (r[i] + r[j])
+            lam = np.abs(barrier(dist - r[i] - r[j], g_hat, self.kappa, 1))
+            w = np.column_stack([1 - s_, s_, -(1 - t_), -t_])
+            ref = np.concatenate([E0[i], E0[j]], axis=1)  # (p, 4, 3)
+            out["seg"] = (i, j, w, _tangent_basis(delta / np.maximum(dist, 1e-300)[:, None]), lam,
+                          np.full(i.size, self.settings.friction), ref, self.settings.slip * (r[i] + r[j]))
+        if pr.vert.size:
+            mu = np.array([self.obstacles[k].friction if self.obstacles[k].friction is not None
+                           else self.settings.friction for k in pr.obst])
+            keep = mu > 0
+            v, k_ob = pr.vert[keep], pr.obst[keep]
+            seg, end = b.vertex_segment[v], b.vertex_end[v]
+            p = E[seg, end]
+            normal = np.zeros((v.size, 3))
+            for k in np.unique(k_ob):
+                m = k_ob == k
+                normal[m] = self.obstacles[k].signed_distance(p[m])[1]
+            lam = np.abs(barrier(pr.vgap[keep], self.g_hat_rel * 2 * r[seg], self.kappa, 1))
+            out["vert"] = (seg, end, _tangent_basis(normal), lam, mu[keep], E0[seg, end], self.settings.slip * 2 * r[seg])
+        self.friction = out
+        lams = [o[4] for k, o in out.items() if k == "seg"] + [o[3] for k, o in out.items() if k == "vert"]
+        return float(max((float(l.max()) for l in lams if l.size), default=0.0))
+
+    def _friction(self, X: np.ndarray, fr, grad: np.ndarray | None, trip: list | None) -> float:
+        """The lagged friction potential at X (and its gradient into ``grad``, Hessian triplets into ``trip``)."""
+        f = getattr(self, "friction", None)
+        if not f:
+            return 0.0
+        e = 0.0
+        if "seg" in f:
+            i, j, w, T, lam, mu, ref, eps = f["seg"]
+            ends = np.concatenate([fr.ends[i], fr.ends[j]], axis=1)
+            delta = np.einsum("pa,pak->pk", w, ends - ref)
+            e += self._slide(delta, T, lam * mu, eps, w, fr, (i, j), grad, trip)
+        if "vert" in f:
+            seg, end, T, lam, mu, ref, eps = f["vert"]
+            delta = fr.ends[seg, end] - ref
+            e += self._slide(delta, T, lam * mu, eps, None, fr, (seg, end), grad, trip)
+        return e
+
+    def _slide(self, delta, T, force, eps, w, fr, where, grad, trip) -> float:
+        """IPC's smoothed sliding potential force * f0(|T^T delta|) of each contact, with its derivatives
+        chained through the contact's stencil (two segments with weights w, or one segment end)."""
+        u = np.einsum("pkc,pk->pc", T, delta)  # (p, 2) sliding in the tangent plane
+        y = np.sqrt(np.einsum("pc,pc->p", u, u))
+        small = y < eps
+        f0 = np.where(small, -y ** 3 / (3 * eps ** 2) + y ** 2 / eps + eps / 3, y)
+        e = float((force * f0).sum())
+        if grad is None and trip is None:
+            return e
+        f1_over_y = np.where(small, -y / eps ** 2 + 2 / eps, 1.0 / np.maximum(y, 1e-300))
+        g_slide = (force * f1_over_y)[:, None] * np.einsum("pkc,pc->pk", T, u)  # (p, 3) on the relative point
+        # M (2x2) = (f1' - f1 / y) uu^T + f1 / y I with uu the unit sliding direction: positive semi-definite
+        # both below eps (f1' - f1 / y = -y / eps^2) and beyond it (-1 / y: (I - uu^T) / y)
+        uu = np.where(y[:, None] > 0, u / np.maximum(y, 1e-300)[:, None], 0.0)
+        corr = np.where(small, -y / eps ** 2, -1.0 / np.maximum(y, 1e-300))
+        M = force[:, None, None] * (corr[:, None, None] * uu[:, :, None] * uu[:, None, :]
+                                    + f1_over_y[:, None, None] * np.eye(2)[None])
+        H3 = np.einsum("pkc,pcd,pld->pkl", T, M, T)  # (p, 3, 3)
+        if w is not None:
+            i, j = where
+            k = i.size
+            J = np.zeros((k, 12, 14))
+            J[:, 0:6, 0:7] = fr.J[i].reshape(k, 6, 7)
+            J[:, 6:12, 7:14] = fr.J[j].reshape(k, 6, 7)
+            dofs = np.concatenate([self.dofs[i], self.dofs[j]], axis=1)
+            ge = (w[:, :, None] * g_slide[:, None, :]).reshape(k, 12)
+            if grad is not None:
+                self._scatter(grad, dofs, np.einsum("kab,ka->kb", J, ge))
+            if trip is not None:
+                He = np.einsum("pa,pb,pkl->pakbl", w, w, H3).reshape(k, 12, 12)
+                self._triplets(*trip, dofs, np.einsum("kai,kab,kbj->kij", J, He, J))
+        else:
+            seg, end = where
+            J = fr.J[seg, end]
+            dofs = self.dofs[seg]
+            if grad is not None:
+                self._scatter(grad, dofs, np.einsum("kab,ka->kb", J, g_slide))
+            if trip is not None:
+                self._triplets(*trip, dofs, np.einsum("kai,kab,kbj->kij", J, H3, J))
+        return e
+
+    # ------------------------------------------------------------ energy and derivatives
+    def energy(self, X: np.ndarray) -> float:
+        e_fric = 0.0
+        if getattr(self, "friction", None):
+            e_fric = self._friction(X, _Frame(self.bodies, X, self.n, self.edge_rest_length, jacobian=False),
+                                    None, None)
+        pr = self.pairs(X)
+        if not pr.seg.size and not pr.vert.size:
+            return e_fric
         r = self.bodies.segment_radius
         e = 0.0
         if pr.seg.size:
@@ -670,7 +796,7 @@ class Contact:
         if pr.vert.size:
             rv = r[self.bodies.vertex_segment[pr.vert]]
             e += float(barrier(pr.vgap, self.g_hat_rel * 2 * rv, self.kappa).sum())
-        return e
+        return e + e_fric
 
     def active(self, X: np.ndarray) -> bool:
         pr = self.pairs(X)
@@ -681,13 +807,18 @@ class Contact:
         pr = self.pairs(X)
         size = X.size
         grad = np.zeros(size)
-        if not pr.seg.size and not pr.vert.size:
+        friction = bool(getattr(self, "friction", None))
+        if not pr.seg.size and not pr.vert.size and not friction:
             return grad, (None if not hessian else (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))), 0.0
         b = self.bodies
         fr = _Frame(b, X, self.n, self.edge_rest_length)
         r = b.segment_radius
         rows, cols, vals = [], [], []
         fmax = 0.0
+        if friction:
+            g0 = grad.copy()
+            self._friction(X, fr, grad, (rows, cols, vals) if hessian else None)
+            fmax = float(np.abs(grad - g0).max(initial=0.0))
         if pr.seg.size:
             i, j = pr.seg[:, 0], pr.seg[:, 1]
             E = fr.ends

@@ -264,3 +264,59 @@ def test_twisted_rod_keeps_its_turns_only_as_a_solid(contact):
     else:
         # it passed through itself during the snap (between two equilibria): two turns lost
         assert abs(lk[-1] - 4.0) > 1.5
+
+
+def test_capstan_friction_holds_exp_mu_theta():
+    """A rope over a fixed drum, wrap angle pi, a dead load T1 at one end and the other end pulled down so
+    that the rope slides: the pulled end holds T2 = T1 exp(mu theta) (Euler-Eytelwein), and without
+    friction T1. The rope's bending stiffness is small beside T R^2 (E I / (T1 R^2) = 0.008)."""
+    d, R, leg, T1, mu = 0.002, 0.1, 0.3, 100.0, 0.3
+    rho = R + d / 2 * (1 + 2e-2)  # laid on the drum, apart by the barrier's reach
+    th = np.linspace(np.pi, 0, 4000)
+    arc = np.column_stack([rho * np.cos(th), np.zeros_like(th), rho * np.sin(th)])
+    left = np.column_stack([np.full(20, -rho), np.zeros(20), np.linspace(-leg, 0, 20, endpoint=False)])
+    right = np.column_stack([np.full(20, rho), np.zeros(20), np.linspace(0, -leg, 21)[1:]])
+    b = ModelBuilder()
+    r = b.add_rod(np.vstack([left, arc, right]), Material(E=1e10), Section.circle(d), max_segment_length=0.005,
+                  rest="straight")
+    model = b.finalize()
+    nodes = model.rod_node_list[r]
+    loads = Loads.none(model).with_force(nodes[0], [0, 0, -T1])
+
+    def scene(friction):
+        m = replace(model, contact=ContactSettings())
+        drum = Obstacle("cylinder", [0, 0, 0], [0, 1, 0], radius=R, name="drum", friction=friction)
+        return m, Supports.free(m).with_obstacles(drum).pin(nodes, axes="y").pin(nodes[-1])
+
+    m0, s0 = scene(0.0)
+    hung, rep = solve(m0, s0, loads, None, settings_for("newton", tol=1e-8))
+    assert rep.converged, rep.reason
+    assert -evaluate(m0, s0, loads, hung).reactions[nodes[-1], 2] == pytest.approx(T1, rel=1e-3)
+    m1, s1 = scene(mu)
+    pulled = s1.pin(nodes[-1], position=hung.position[nodes[-1]] + [0, 0, -0.02])
+    slid, rep = solve(m1, pulled, loads, hung, settings_for("newton", tol=1e-8, previous_loads=loads))
+    assert rep.converged, rep.reason
+    assert hung.position[nodes[0], 2] + 0.015 < slid.position[nodes[0], 2]  # the rope slid: the load rose
+    T2 = -evaluate(m1, pulled, loads, slid).reactions[nodes[-1], 2]
+    assert T2 / T1 == pytest.approx(np.exp(mu * np.pi), rel=1e-2)
+
+
+def test_friction_gradient_and_hessian_by_differences():
+    """The lagged friction potential (sliding measured from a shifted reference, so that some contacts
+    slide beyond the smoothing distance and some stick within it) against finite differences."""
+    model, _ = _contact_scene()
+    model = replace(model, contact=ContactSettings(activation=0.2, friction=0.4, slip=0.05))
+    system = System(model, Supports.free(model).with_obstacles(
+        Obstacle("plane", [0, 0, -0.0152], [0, 0, 1]),
+        Obstacle("cylinder", [0.875, 0.001, -0.01505], [0, 1, 0], radius=0.01, friction=0.7)), Loads.none(model))
+    n = model.node_count
+    X0 = np.vstack([model.node_position0, model.edge_director0])
+    rng = np.random.default_rng(1)
+    shifted = X0.copy()
+    shifted[:n] += rng.normal(scale=4e-4, size=(n, 3))
+    assert system.contact.lag(shifted, X0) > 0
+    tube = np.ones(X0.shape, bool)
+    tube[n:] = False
+    tube[model.rod_node_list[model.rod_names.index("s")]] = False
+    g_err, h_err = _fd_columns(system, X0, tube.reshape(-1), exact_hessian=True)
+    assert g_err < 1e-6 and h_err < 1e-6

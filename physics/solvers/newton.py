@@ -350,6 +350,9 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             report = Report(solver="newton", converged=False, reason=reason, iterations=0, residual=float("nan"),
                             wall_s=clock.elapsed, history={"residual": np.zeros(0)}, increments=0)
             return final_state(model, x0), report
+    friction = system.contact is not None and system.contact.has_friction
+    if friction:
+        system.contact.lag(x0)  # sliding is measured from the start of the solve
     softened = _softened_systems(model, system.supports, loads, settings)
     softs = 0
     hist: list[float] = []
@@ -423,6 +426,20 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             break
         step *= 0.5
     system.f_ext = f_new
+    if converged and friction:
+        # lagged friction (IPC): the normal forces and tangent planes of the converged state define the
+        # friction of the next solve, from the same start, until the state no longer changes
+        for _ in range(10):
+            system.contact.lag(x0, x)
+            ok, xn, its, res, why, stable = _iterate(system, prob, x, settings, hist, iterations, step_cap, moving)
+            iterations += its
+            if not ok:
+                converged, reason = False, f"did not converge with friction lagged from the last state: {why}"
+                break
+            change = float(np.abs(xn - x)[: model.node_count].max())
+            x = xn
+            if change <= 1e-3 * settings.tol ** 0.5 * span:
+                break
     f, scale = system.forces(x)
     final_res = prob.residual(f, scale) if converged else res
     warnings: list[str] = []
