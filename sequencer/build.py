@@ -585,7 +585,7 @@ def _contact(spec: Scenario, source: Source, model):
 
     c = spec.contact
     settings = ContactSettings(enabled=c.enabled, activation=c.activation, stiffness=c.stiffness, fibres=c.fibres,
-                               self_contact=c.self_contact)
+                               self_contact=c.self_contact, friction=c.friction, slip=c.slip)
     model = _replace(model, contact=settings)
     obstacles = []
     names = set()
@@ -596,11 +596,12 @@ def _contact(spec: Scenario, source: Source, model):
         names.add(o.name)
         try:
             if o.type == "plane":
-                ob = Obstacle("plane", o.point, o.normal or (0.0, 0.0, 1.0), name=o.name)
+                ob = Obstacle("plane", o.point, o.normal or (0.0, 0.0, 1.0), name=o.name, friction=o.friction)
             elif o.type == "cylinder":
-                ob = Obstacle("cylinder", o.point, o.axis, radius=o.radius, name=o.name)
+                ob = Obstacle("cylinder", o.point, o.axis, radius=o.radius, name=o.name, friction=o.friction)
             else:
-                ob = Obstacle("box", o.point, half_size=np.asarray(o.size, float) / 2, name=o.name)
+                ob = Obstacle("box", o.point, half_size=np.asarray(o.size, float) / 2, name=o.name,
+                              friction=o.friction)
         except ValueError as e:
             raise source.error(where, str(e)) from None
         obstacles.append(ob)

@@ -425,6 +425,8 @@ class ObstacleSpec(Strict):
         if missing:
             raise PydanticCustomError("obstacle", f"a {self.type} obstacle needs {' and '.join(missing)}")
         extra = {"plane": ("axis", "radius", "size"), "cylinder": ("normal", "size"),
+    friction: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, strict=True)] | None = None
+    """Coulomb's coefficient between the bodies and this obstacle (default: the scene's contact.friction)."""
                  "box": ("normal", "axis", "radius")}[self.type]
         given = [k for k in extra if getattr(self, k) is not None]
         if given:
@@ -452,6 +454,10 @@ class Scenario(Strict):
     description: str = ""
     materials: dict[Name, MaterialSpec]
     sections: dict[Name, SectionSpec]
+    friction: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, strict=True)] = 0.0
+    """Coulomb's coefficient between bodies (lagged friction; 0: frictionless)."""
+    slip: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, strict=True)] = 1e-3
+    """The slip, as a fraction of the contact distance, over which friction goes from stick to slide."""
     geometry: Geometry
     contact: ContactSpec = ContactSpec()
     node_sets: dict[Name, Selector] = {}
