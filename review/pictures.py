@@ -436,8 +436,18 @@ def animation_figure(run: Run, s: StageData, max_frames: int = 40, view: tuple[i
     if rb is not None and rb.shown.any():  # the whole stage's ribbons in view
         allq = np.concatenate([rb.corners(X[k], D[k])[rb.shown] for k in range(len(pick))]).reshape(-1, 3)
         allx = np.concatenate([allx, allq])
-    a, b = view_from_extent(allx, np.ptp(X, axis=0).max(axis=0)) if view is None else view
-    v = axis_view(VIEW_NAMES.get((a, b), ""), a, b)
+    ring = ring_of(X[-1]) if view is None else None
+    if ring is not None:  # a ring-like plan: its radial section, where the strips do not hide each other
+        v = ring_views(run, s, ring, _focus_angle(run, [s], ring))[1]
+    else:
+        a, b = view_from_extent(allx, np.ptp(X, axis=0).max(axis=0)) if view is None else view
+        v = axis_view(VIEW_NAMES.get((a, b), ""), a, b)
+    bars_shown, nodes_shown = _shown(run, s, v)
+    if nodes_shown.any() and not nodes_shown.all():  # the frame holds what the view shows, in every state
+        allx = X[:, nodes_shown].reshape(-1, 3)
+        if rb is not None and rb.shown.any():
+            on = rb.shown & bars_shown[rb.bars]
+            allx = np.concatenate([allx] + [rb.corners(X[k], D[k])[on].reshape(-1, 3) for k in range(len(pick))])
     peak = stage_peak(run, s)
     norm = Normalize(0.0, max(peak, 1e-12))
     over = bool(values.size and float(values.max()) > norm.vmax * (1 + 1e-9))
@@ -447,10 +457,10 @@ def animation_figure(run: Run, s: StageData, max_frames: int = 40, view: tuple[i
     cax = fig.add_axes((0.86, 0.14, 0.022, 0.74))
     lc = _draw(ax, run, s, X[-1], values[-1], norm, v, loads=False, director=None if D is None else D[-1])
     pc = next((c for c in ax.collections if c.get_gid() == "ribbons"), None)
-    _limits(ax, allx[:, [a, b]])
-    ax.set_title(f"{s.key}: {v.title}", fontsize=9, loc="left")
-    rod = (run.bar_rod(s) >= 0) & s.active
-    sup = s.supported
+    _limits(ax, v.project(allx))
+    ax.text(0.01, 0.985, v.title, transform=ax.transAxes, ha="left", va="top", fontsize=8, color="0.3")
+    rod = (run.bar_rod(s) >= 0) & s.active & bars_shown
+    sup = np.intersect1d(s.supported, np.flatnonzero(nodes_shown))
     marks = [line for line in ax.lines if line.get_gid() in ("supports", "clamps")]
     clamp = s.data["supports/clamp_nodes"]
     ends = np.intersect1d(np.unique(clamp[:, 0]), sup) if clamp.size else np.zeros(0, np.int64)
@@ -469,14 +479,15 @@ def animation_figure(run: Run, s: StageData, max_frames: int = 40, view: tuple[i
 
     def frame(k):
         x = X[k]
-        lc.set_segments(x[s.bars[rod]][:, :, [a, b]])
+        lc.set_segments(v.project(x[s.bars[rod]]))
         lc.set_array(values[k][rod])
         if pc is not None:
-            pc.set_verts(rb.corners(x, D[k])[pc.shown][:, :, [a, b]])
+            pc.set_verts(v.project(rb.corners(x, D[k])[pc.shown]))
             pc.set_array(values[k][rb.bars[pc.shown]])
         for m in marks:
             nodes = groups[m.get_gid()]
-            m.set_data(x[nodes, a], x[nodes, b])
+            p = v.project(x[nodes]).reshape(-1, 2)
+            m.set_data(p[:, 0], p[:, 1])
         vk = float(values[k].max()) if values[k].size else 0.0
         title.set_text(f"{s.key}: {labels[k]} ({short} {_fmt_peak(vk)})")
         return lc, title
@@ -490,8 +501,9 @@ VIEW_NAMES = {(a, b): name for name, a, b in VIEWS}
 
 def animate_stage(run: Run, s: StageData, out: Path, max_frames: int = 40, fps: int = 8, dpi: int = 100,
                   view: tuple[int, int] | None = None) -> int:
-    """Write a GIF of a stage's distinct frames in the view that shows the most of it (:func:`view_from_extent`)
-    unless ``view`` is given; returns the number of frames the GIF holds."""
+    """Write a GIF of a stage's distinct frames in the view that shows the most of it (:func:`view_from_extent`;
+    for a ring-like plan its radial section) unless ``view`` is given; returns the number of frames the GIF
+    holds."""
     plt = _mpl()
     from matplotlib.animation import FuncAnimation, PillowWriter
     from PIL import Image

@@ -319,3 +319,23 @@ def test_sweep_axis_labels_are_readable_with_units():
     assert axis_label("materials.birch.E") == "birch E [Pa]"
     assert axis_label("max_displacement_m") == "max displacement [m]"
     assert axis_label("max_utilisation") == "max utilisation"
+
+
+def test_ring_animation_shows_the_radial_section(ring_run):
+    from review.pictures import animation_figure
+    from review.stored import load_run
+
+    r = load_run(ring_run)
+    fig, update, n = animation_figure(r, r.stage("lamp"))
+    try:
+        view = fig.axes[0]
+        assert view.get_xlabel() == "distance from the centre [m]" and view.get_ylabel() == "z [m]"
+        assert any(t.get_text().startswith("radial section") for t in view.texts)
+        lines = next(c for c in view.collections if c.get_gid() == "members")
+        for k in range(n):  # every frame shows the sector's strips only, at their radii
+            update(k)
+            seg = np.concatenate(lines.get_segments())
+            assert 0 < len(lines.get_segments()) < 6 * len(r.rod_nodes) // 4
+            assert seg[:, 0].min() >= 1.0 - 1e-6 and seg[:, 0].max() <= 2.0 + 1e-3
+    finally:
+        _close(fig)
