@@ -226,9 +226,17 @@ class Geometry(Strict):
 SOLVER_METHODS = ("newton", "dynamic_relaxation", "verlet", "arclength")
 
 
-TOL_RANGE = (1e-15, 1e-2)
-"""A solver tolerance (relative residual) from below round-off to 1 %: looser accepts states that are not
-equilibria (``tol: 1e308`` "converged" at residual 1.5), tighter than 1e-15 is below double precision."""
+def _tol_range() -> tuple[float, float]:
+    from physics.solvers.common import Settings, option_fields
+
+    bounds = option_fields(Settings)["tol"][2]
+    return bounds["ge"], bounds["le"]
+
+
+TOL_RANGE = _tol_range()
+"""A solver tolerance (relative residual) from below round-off to 1 % (physics' ``Settings.tol`` bounds):
+looser accepts states that are not equilibria (``tol: 1e308`` "converged" at residual 1.5), tighter than
+1e-15 is below double precision."""
 Tol = Annotated[float, Field(ge=TOL_RANGE[0], le=TOL_RANGE[1], allow_inf_nan=False)]
 MaxIter = Annotated[int, Field(ge=1, le=100_000_000)]
 _SInt = lambda lo, hi: Annotated[int, Field(ge=lo, le=hi, strict=True)]  # noqa: E731
@@ -417,6 +425,8 @@ class ObstacleSpec(Strict):
     """[m] cylinder radius."""
     size: tuple[Pos, Pos, Pos] | None = None
     """[m] box: its full extents along x, y and z."""
+    friction: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, strict=True)] | None = None
+    """Coulomb's coefficient between the bodies and this obstacle (default: the scene's contact.friction)."""
 
     @model_validator(mode="after")
     def _needs(self):
@@ -425,8 +435,6 @@ class ObstacleSpec(Strict):
         if missing:
             raise PydanticCustomError("obstacle", f"a {self.type} obstacle needs {' and '.join(missing)}")
         extra = {"plane": ("axis", "radius", "size"), "cylinder": ("normal", "size"),
-    friction: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, strict=True)] | None = None
-    """Coulomb's coefficient between the bodies and this obstacle (default: the scene's contact.friction)."""
                  "box": ("normal", "axis", "radius")}[self.type]
         given = [k for k in extra if getattr(self, k) is not None]
         if given:
@@ -446,6 +454,10 @@ class ContactSpec(Strict):
     fibres: Annotated[int, Field(ge=1, le=15, strict=True)] = 3
     """lines across a ribbon's width that represent it."""
     self_contact: StrictBool = True
+    friction: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, strict=True)] = 0.0
+    """Coulomb's coefficient between bodies (lagged friction; 0: frictionless)."""
+    slip: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, strict=True)] = 1e-3
+    """The slip, as a fraction of the contact distance, over which friction goes from stick to slide."""
     obstacles: list[ObstacleSpec] = []
 
 
@@ -454,10 +466,6 @@ class Scenario(Strict):
     description: str = ""
     materials: dict[Name, MaterialSpec]
     sections: dict[Name, SectionSpec]
-    friction: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, strict=True)] = 0.0
-    """Coulomb's coefficient between bodies (lagged friction; 0: frictionless)."""
-    slip: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, strict=True)] = 1e-3
-    """The slip, as a fraction of the contact distance, over which friction goes from stick to slide."""
     geometry: Geometry
     contact: ContactSpec = ContactSpec()
     node_sets: dict[Name, Selector] = {}
