@@ -25,8 +25,9 @@ the colour value of the review tools (``utilisation``, or
 ``abs_bending_moment`` [N m] without strengths). Corner positions are
 derived, so they go to a sidecar ``OUT.ribbons.h5`` next to the XDMF file
 (the run file is only read): ``/ribbons/quads`` (t,4), and per stage
-``frames/corners`` (F,4t,3), ``final/corners`` (4t,3) and the per-edge
-values.
+``frames/corners`` (F,4t,3), ``final/corners`` (4t,3) (float32: drawing
+data, half the size; the run file keeps the positions in float64) and the
+per-edge values.
 """
 
 from __future__ import annotations
@@ -186,7 +187,8 @@ def _write_ribbons(run: Path, path: Path) -> None:
         X, N, M = frames_or_final(s)
         D = directors_or_final(r, s)
         B, _ = frame_fields(r, s, M)
-        corners = np.stack([rb.corners(X[k], D[k]).reshape(-1, 3) for k in range(X.shape[0])])
+        # float32: drawing data (rounding under a micrometre at 10 m), smaller; the run keeps float64
+        corners = np.stack([rb.corners(X[k], D[k]).reshape(-1, 3) for k in range(X.shape[0])]).astype(np.float32)
         g = f"/stages/{s.key}"
         data[f"{g}/frames/corners"], data[f"{g}/final/corners"] = corners[:-1], corners[-1]
         data[f"{g}/frames/axial_force"], data[f"{g}/final/axial_force"] = N[:-1, rb.bars], N[-1, rb.bars]

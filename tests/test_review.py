@@ -375,7 +375,7 @@ def test_ribbon_xdmf_references_only_existing_datasets(strip_run, elastica_run):
     for s in r.stages:
         got = store.read_datasets(side, [f"/stages/{s.key}/final/corners", f"/stages/{s.key}/frames/corners"])
         want = ribbons(r, s).corners(s.data["final/positions"], s.data["final/director"]).reshape(-1, 3)
-        assert np.allclose(got[f"/stages/{s.key}/final/corners"], want, rtol=0, atol=1e-15)
+        assert np.array_equal(got[f"/stages/{s.key}/final/corners"], want.astype(np.float32))  # float32 drawing data
         F = s.frame_count
         assert got[f"/stages/{s.key}/frames/corners"].shape == (F, 4 * EDGES, 3)
     # an unframed run gets no sidecar and no ribbons
