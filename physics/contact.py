@@ -454,6 +454,17 @@ def barrier(g: np.ndarray, g_hat: np.ndarray, kappa: float, order: int = 0) -> n
     return np.where(g >= g_hat, 0.0, out)
 
 
+def _maybe_within(ends: np.ndarray, pairs: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """(p,) bool: the segments of a pair may lie within reach_i + reach_j of each other. A cheap bound: two
+    segments are no closer than their midpoints' distance less their half lengths."""
+    i, j = pairs[:, 0], pairs[:, 1]
+    mid = ends.sum(axis=1) * 0.5
+    half = 0.5 * np.sqrt(np.einsum("ij,ij->i", ends[:, 1] - ends[:, 0], ends[:, 1] - ends[:, 0]))
+    d = mid[i] - mid[j]
+    bound = reach[i] + reach[j] + half[i] + half[j]
+    return np.einsum("ij,ij->i", d, d) < bound * bound
+
+
 def _tangent_basis(n: np.ndarray) -> np.ndarray:
     """(p, 3, 2) two unit vectors spanning the plane normal to each unit vector n (p, 3)."""
     a = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
@@ -648,6 +659,8 @@ class Contact:
         r = b.segment_radius
         g_hat_seg = self.g_hat_rel * 2 * r
         cand = self._neighbours(ends) if extra == 0.0 else self._candidates(ends, r + g_hat_seg + extra)
+        if cand.size:
+            cand = cand[_maybe_within(ends, cand, r + g_hat_seg + 0.5 * extra)]
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]
             dist, *_ = segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])
@@ -945,6 +958,9 @@ class Contact:
         cand = self._neighbours(V0)
         if big >= 0.2 * self.list_skin:
             return False
+        if cand.size:
+            # pairs whose gap surely exceeds what the step can close need no distance
+            cand = cand[_maybe_within(V0, cand, r + 1.2 * big)]
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]
             dist, *_ = segment_distance(V0[i, 0], V0[i, 1], V0[j, 0], V0[j, 1])
