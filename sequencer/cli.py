@@ -208,7 +208,8 @@ def _output_problem(out: Path, explicit: bool, scenario: str | None = None) -> s
     if out.exists() and not out.is_file():
         return f"-o {out}: exists and is not a regular file"
     if scenario is not None and out.exists() and os.path.exists(scenario) and os.path.samefile(out, scenario):
-        return f"-o {out}: is the scenario file itself; give an HDF5 file name, e.g. -o {out.parent / (Path(scenario).stem + '.h5')}"
+        instead = out.parent / (Path(scenario).stem + ".h5")
+        return f"-o {out}: is the scenario file itself; give an HDF5 file name, e.g. -o {instead}"
     if out.suffix.lower() not in HDF5_SUFFIXES:
         return (f"-o {out}: not an HDF5 file name (the output is HDF5: give a name ending in .h5, e.g. "
                 f"-o {out.with_suffix('.h5')})")

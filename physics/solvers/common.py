@@ -484,5 +484,6 @@ def stable_time_step(row_sum: np.ndarray, mass: np.ndarray, damping: float = 0.0
     return float(np.sqrt(2.0 * (2.0 - damping) / lam))
 
 
-__all__ = ["option", "option_fields", "resolved_options", "NOT_OPTIONS", "Settings", "NewtonSettings", "DynamicRelaxationSettings", "VerletSettings", "Problem", "prepare",
+__all__ = ["option", "option_fields", "resolved_options", "NOT_OPTIONS",
+           "Settings", "NewtonSettings", "DynamicRelaxationSettings", "VerletSettings", "Problem", "prepare",
            "Observer", "Report", "State", "Clock", "field"]
