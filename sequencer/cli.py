@@ -272,7 +272,8 @@ def _run_and_report(args, loaded, out: Path, golden_file: Path | None) -> int:
         return EXIT_INTERRUPTED
     if not args.quiet and result.stages:
         rows = [_stage_row(r.name, r.solver, r.converged, r.iterations, r.residual, r.wall_s, r.max_displacement,
-                           r.max_reaction, r.max_utilisation) for r in result.stages]
+                           r.max_reaction, r.max_utilisation,
+                           (getattr(r, "clearance", None) or {}).get("gap")) for r in result.stages]
         print()
         print(_table(rows, STAGE_HEADER))
     if not result.ok:

@@ -6,7 +6,7 @@ Formatting only (no printing); the CLIs of sequencer/, review/ and sweeps/ share
 from __future__ import annotations
 
 STAGE_HEADER = ["stage", "solver", "converged", "iterations", "residual", "wall_s", "max_disp_m", "max_reaction_N",
-                "max_util"]
+                "max_util", "clearance_mm"]
 """The stage table's columns."""
 
 
@@ -38,7 +38,21 @@ def util_cell(u) -> str:
     return util_text(u) + (" !" if u > 1.0 else "")
 
 
-def stage_row(name, solver, converged, iterations, residual, wall, disp, reac, util=float("nan")) -> list[str]:
+def clearance_cell(gap) -> str:
+    """The smallest gap between bodies [m] for the table, in mm: '-' without bodies, 'free' when nothing is
+    near, a '!' where bodies interpenetrate (a negative clearance)."""
+    if gap is None:
+        return "-"
+    gap = float(gap)
+    if gap != gap:
+        return "-"
+    if gap == float("inf"):
+        return "free"
+    return f"{gap * 1e3:.3g}" + (" !" if gap < 0 else "")
+
+
+def stage_row(name, solver, converged, iterations, residual, wall, disp, reac, util=float("nan"),
+              clearance=None) -> list[str]:
     """One stage's row under STAGE_HEADER."""
     return [name, solver, "yes" if converged else "NO", str(iterations), f"{residual:.2e}", f"{wall:.2f}",
-            f"{disp:.4g}", f"{reac:.4g}", util_cell(util)]
+            f"{disp:.4g}", f"{reac:.4g}", util_cell(util), clearance_cell(clearance)]
