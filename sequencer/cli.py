@@ -59,6 +59,8 @@ def _refine_main(args) -> int:
 
 
 def run_scenario_main(argv: list[str] | None = None) -> int:
+    from .refine import refine_tol_arg
+
     p = argparse.ArgumentParser(prog="run-scenario", description="Run a staged form-finding scenario.")
     p.add_argument("scenario", help="a scenario YAML file, or the file name of a bundled scenario")
     p.add_argument("-o", "--output", help="output HDF5 file (default: results/<scenario file stem>.h5, e.g. results/my.h5 "
@@ -76,13 +78,17 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
                         "match, 1 with the differences")
     p.add_argument("--golden", metavar="FILE", help="the golden JSON file for --check")
     p.add_argument("--validate", action="store_true", help="validate only, do not solve")
+    p.add_argument("--allow-files", action="append", default=[], metavar="PATH",
+                   help="file: and rhino: sources may also read this file or folder (repeatable; or the "
+                        "environment variable BENDFORM_ALLOW_FILES, paths separated by ':'); otherwise a "
+                        "scenario reads only files in its own folder and its subfolders")
     p.add_argument("--max-nodes", type=int, metavar="N",
                    help="refuse models estimated above N nodes before building them (default 800,000, or the "
                         "environment variable BENDFORM_MAX_NODES; at least 20 kB of memory per node)")
     p.add_argument("--refine", action="store_true",
                    help="convergence study: double the segments until the stage results settle; report the "
                         "coarsest resolution that meets --refine-tol")
-    p.add_argument("--refine-tol", type=float, default=1e-3, metavar="TOL",
+    p.add_argument("--refine-tol", type=refine_tol_arg, default=1e-3, metavar="TOL",
                    help="relative discretisation error wanted by --refine (default 1e-3)")
     p.add_argument("--refine-metric", choices=REFINE_METRICS, default="all",
                    help="the stage results --refine compares between levels: max displacement, max reaction, "
@@ -99,10 +105,10 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
 
 
 def _run_scenario(args) -> int:
-    from .build import node_limit
+    from .build import allow_files, node_limit
 
     if args.refine:
-        with node_limit(args.max_nodes):
+        with node_limit(args.max_nodes), allow_files(args.allow_files):
             return _refine_main(args)
 
     from .load import load_scenario
@@ -114,15 +120,18 @@ def _run_scenario(args) -> int:
         gf = Path(args.golden) if args.golden else golden.golden_path(args.scenario)
         try:
             made_with = golden.read(gf).get("overrides", []) if gf.is_file() else []
-        except (OSError, ValueError):
+        except OSError:
             made_with = []
+        except ValueError as e:  # not JSON, or JSON that is not a golden file: refused, never run anyway
+            print(f"error: --check: cannot read {gf}: {e}", file=sys.stderr)
+            return EXIT_INVALID
         if made_with:
             args.overrides = list(made_with)
             if not args.quiet:
                 print(f"--check: {gf.name} holds the test run's version of this scenario; running it with "
                       + " ".join(f"--set {o}" for o in made_with), flush=True)
     try:
-        with node_limit(args.max_nodes):
+        with node_limit(args.max_nodes), allow_files(args.allow_files):
             loaded = load_scenario(args.scenario, args.overrides)
     except ScenarioError as e:
         print(f"error: invalid scenario\n{e}", file=sys.stderr)
@@ -142,6 +151,11 @@ def _run_scenario(args) -> int:
         if args.resume:
             print("error: --check runs the whole scenario; it cannot be combined with --resume", file=sys.stderr)
             return EXIT_INVALID
+        try:  # before solving: a file that is not a golden file is refused, not found out after the run
+            golden.read(golden_file)
+        except (OSError, ValueError) as e:
+            print(f"error: --check: cannot read {golden_file}: {e}", file=sys.stderr)
+            return EXIT_INVALID
     # the default is named from the scenario file, not its name: (a copy my.yaml of elastica.yaml must not
     # overwrite results/elastica.h5)
     out = Path(args.output) if args.output else Path("results") / f"{Path(args.scenario).stem}.h5"
@@ -154,15 +168,19 @@ def _run_scenario(args) -> int:
     from .errors import OutputError
 
     lock = store.OutputLock(out)
-    try:
-        if not args.output:
+    if not args.output:
+        try:
             out.parent.mkdir(parents=True, exist_ok=True)  # the default results/ folder
+        except OSError as e:
+            print(f"error: cannot create the folder {out.parent}: {e.strerror or e}", file=sys.stderr)
+            return EXIT_INVALID
+    try:
         lock.acquire()  # held for the whole run: a second writer of the same file is refused
-    except OSError as e:
-        print(f"error: cannot create the folder {out.parent}: {e.strerror or e}", file=sys.stderr)
-        return EXIT_INVALID
     except OutputError as e:
         print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    except OSError as e:  # the lock file cannot be made (a full disk, a read-only folder)
+        print(f"error: cannot write the lock beside {out}: {e.strerror or e}", file=sys.stderr)
         return EXIT_INVALID
     if lock.removed and not args.quiet:
         print(f"removed {len(lock.removed)} working file(s) of an earlier run of {out} that was killed: "
@@ -288,10 +306,12 @@ def _run_and_report(args, loaded, out: Path, golden_file: Path | None) -> int:
 
 def resume_command(args, out: Path) -> str:
     """The command line that continues an interrupted run: the scenario, --resume, the output and every
-    --set and --max-nodes given (shell-quoted)."""
+    --set, --allow-files and --max-nodes given (shell-quoted)."""
     parts = ["run-scenario", str(args.scenario), "--resume", "-o", str(out)]
     for o in args.overrides:
         parts += ["--set", o]
+    for a in getattr(args, "allow_files", None) or ():
+        parts += ["--allow-files", str(a)]
     if args.max_nodes is not None:
         parts += ["--max-nodes", str(args.max_nodes)]
     return " ".join(shlex.quote(p) for p in parts)

@@ -134,27 +134,40 @@ def key_numbers(h5: str | Path) -> dict:
 def stage_scales(h5: str | Path) -> dict[str, dict]:
     """{stage key: {"tol": solver tolerance, "span": largest extent of the final state [m]}} of a run.
 
-    The tolerance is the one the stage ran with: read from the scenario text
-    stored in the file (the stage's ``solver.tol``, else the scenario's, else
-    the solver's default).
+    The tolerance is the one the stage ran with: its stored resolved settings
+    (:func:`store.read_stage_settings`); for a file written before settings
+    were stored, re-read from the scenario text stored in the file (the stage's
+    ``solver.tol``, else the scenario's, else the solver's default).
     """
-    from physics import SOLVERS
-
     from . import store
-    from .build import stage_settings
-    from .load import load_scenario
 
     attrs, infos = store.read_run(h5)
-    loaded = load_scenario(str(h5), text=str(attrs["scenario"]), compile=False)
+    loaded = None
     out = {}
     for info in infos:
-        i = int(info.attrs["index"])
-        method, kw, _ = stage_settings(loaded.spec, loaded.spec.stages[i], loaded.source, i)
-        tol = float(kw.get("tol", SOLVERS[method][1]().tol))
+        stored = store.read_stage_settings(h5, info.key)
+        if stored is not None and isinstance(stored.get("tol"), (int, float)):
+            tol = float(stored["tol"])
+        else:
+            if loaded is None:
+                from .load import load_scenario
+
+                loaded = load_scenario(str(h5), text=str(attrs["scenario"]), compile=False)
+            tol = _tol_from_text(loaded, int(info.attrs["index"]))
         x = store.read_stage(h5, info.key)["final/positions"]
         span = float(np.ptp(x, axis=0).max()) if x.size else 0.0
         out[info.key] = {"tol": tol, "span": span}
     return out
+
+
+def _tol_from_text(loaded, i: int) -> float:
+    """Stage ``i``'s tol from a scenario re-read from its text (files without stored settings)."""
+    from physics import SOLVERS
+
+    from .build import stage_settings
+
+    method, kw, _ = stage_settings(loaded.spec, loaded.spec.stages[i], loaded.source, i)
+    return float(kw.get("tol", SOLVERS[method][1]().tol))
 
 
 def floor_factor(tol: float) -> float:
@@ -235,4 +248,15 @@ def write(path: str | Path, numbers: dict) -> None:
 
 
 def read(path: str | Path) -> dict:
-    return json.loads(Path(path).read_text())
+    """A golden file's numbers; ValueError when it is not JSON (UnicodeDecodeError is one) or not a golden
+    file (a JSON object with a "stages" object), so a list or a run's settings are never compared."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except RecursionError:
+        raise ValueError("not a golden file: JSON nested too deeply") from None
+    if not isinstance(data, dict) or not isinstance(data.get("stages"), dict):
+        raise ValueError('not a golden file: expected {"stages": {...}}')
+    made_with = data.get("overrides", [])
+    if not isinstance(made_with, list) or not all(isinstance(o, str) for o in made_with):
+        raise ValueError('not a golden file: "overrides" must be a list of KEY=VALUE texts')
+    return data

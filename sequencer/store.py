@@ -148,7 +148,8 @@ class OutputLock:
     """Exclusive lock of one output file for one writer (re-entrant within a process).
 
     ``acquire`` raises :class:`OutputError` at once (no waiting) when another
-    process writes the same file. The lock file is removed on release.
+    process writes the same file, and ``OSError`` when the lock file beside it cannot be made or written
+    (a read-only folder, a full disk: nothing of it is left). The lock file is removed on release.
     """
 
     def __init__(self, path: str | Path):
@@ -172,10 +173,7 @@ class OutputLock:
             return self
         lock = _lock_path(self.real)
         while True:
-            try:
-                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
-            except OSError as e:
-                raise OutputError(self.path, f"cannot write here: {e.strerror or e}") from None
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
@@ -194,8 +192,16 @@ class OutputLock:
             if same:
                 break
             os.close(fd)
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+        try:
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+        except OSError:
+            try:
+                os.unlink(lock)
+            except OSError:
+                pass
+            os.close(fd)
+            raise
         _HELD[self.key] = [fd, 1]
         self.held = True
         self.removed = _remove_stale(self.real)
@@ -291,7 +297,10 @@ class RunWriter:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
             except OSError as e:
                 raise OutputError(self.path, f"cannot create its folder: {e.strerror or e}") from None
-        self.lock = OutputLock(self.path).acquire()
+        try:
+            self.lock = OutputLock(self.path).acquire()
+        except OSError as e:
+            raise OutputError(self.path, f"cannot write the lock beside it: {e.strerror or e}") from None
         self.real = self.lock.real  # write through a symlink to its target, never replace the link
         self.work = self.real.with_name(f".{self.real.name}.{os.getpid()}.part")
         try:
@@ -488,6 +497,37 @@ class DamagedRunError(OutputError, OSError):
 #: Stage attributes a reader relies on (besides ``complete``).
 READ_STAGE_ATTRS = _STAGE_ATTRS + ("wall_s", "max_displacement", "max_reaction")
 
+_ATTR_KINDS = {"name": "str", "solver": "str", "reason": "str", "index": "int", "iterations": "int",
+               "converged": "bool", "passed": "bool", "residual": "float", "wall_s": "float",
+               "max_displacement": "float", "max_reaction": "float"}
+"""What each of :data:`READ_STAGE_ATTRS` must be (an altered file is refused, not read as a wrong number)."""
+
+
+def _attr_kind_ok(value, kind: str) -> bool:
+    if kind == "str":
+        return isinstance(value, str)
+    if kind == "bool":
+        return isinstance(value, bool)
+    if kind == "int":
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _a(word: str) -> str:
+    return f"{'an' if word[:1] in 'aeiou' else 'a'} {word}"
+
+
+def _bad_stage_attrs(a: dict) -> list[str]:
+    """The attributes of :data:`READ_STAGE_ATTRS` in ``a`` that are not of their kind, as "index (a str
+    where an int is expected)"."""
+    out = []
+    for k in READ_STAGE_ATTRS:
+        kind = _ATTR_KINDS.get(k)
+        if kind and not _attr_kind_ok(a[k], kind):
+            got = f"an array of shape {a[k].shape}" if isinstance(a[k], np.ndarray) else _a(type(a[k]).__name__)
+            out.append(f"{k} ({got} where {_a(kind)} is expected)")
+    return out
+
 
 @contextlib.contextmanager
 def _reading(path):
@@ -532,7 +572,8 @@ def read_run(path: str | Path) -> tuple[dict, list[StageInfo]]:
     """(root attrs, complete stages in order) of a stored run.
 
     Raises :class:`DamagedRunError` when ``path`` is not HDF5, damaged, or not a run (no ``stages`` group,
-    or a complete stage that lacks one of :data:`READ_STAGE_ATTRS`).
+    or a complete stage that lacks one of :data:`READ_STAGE_ATTRS` or holds one of another kind: a string
+    index, an array residual).
     """
     with _reading(path), _open_run(path) as f:
         attrs = {k: _py(v) for k, v in f.attrs.items()}
@@ -546,6 +587,10 @@ def read_run(path: str | Path) -> tuple[dict, list[StageInfo]]:
                 if missing:
                     raise DamagedRunError(path, f"damaged: stage {key} lacks the attribute"
                                                 f"{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
+                bad = _bad_stage_attrs(a)
+                if bad:
+                    raise DamagedRunError(path, f"damaged or altered: stage {key} has the attribute"
+                                                f"{'s' if len(bad) > 1 else ''} {'; '.join(bad)}")
                 stages.append(StageInfo(key, a))
     stages.sort(key=lambda s: s.attrs["index"])
     return attrs, stages

@@ -78,3 +78,50 @@ def test_a_golden_made_with_overrides_is_checked_with_them(tmp_path, capsys):
     # an explicit --set wins: the bundled resolution does not match the coarse golden
     assert run_scenario_main(["pavilion_planar.yaml", "-o", str(tmp_path / "d.h5"), "--quiet", "--check", "--golden", str(g),
                               "--set", "geometry.rods.0.segments=10"]) == 1
+
+
+def test_a_golden_that_is_not_a_golden_file_is_refused_before_solving(tmp_path, capsys):
+    """A JSON list, an object without "stages", a deep nest or bad overrides: exit 2 and a sentence, nothing run
+    (with and without --set: the overrides block reads the golden before the run too)."""
+    cases = {"list.json": "[1, 2, 3]", "object.json": '{"name": "euler"}', "stages.json": '{"stages": [1]}',
+             "deep.json": "[" * 5000 + "]" * 5000, "overrides.json": '{"stages": {}, "overrides": "a=1"}',
+             "text.json": "not json at all"}
+    for name, text in cases.items():
+        g = tmp_path / name
+        g.write_text(text)
+        out = tmp_path / "e.h5"
+        for extra in ([], ["--set", "solver.tol=1e-8"]):
+            code = run_scenario_main([SCENARIO, "-o", str(out), "--quiet", "--check", "--golden", str(g), *extra])
+            err = capsys.readouterr().err
+            assert code == 2, (name, err)
+            assert f"error: --check: cannot read {g}:" in err and "Traceback" not in err, err
+            assert not out.exists(), name  # refused, never run anyway
+    assert "not a golden file: expected {\"stages\": {...}}" in _refusal(tmp_path / "list.json", capsys)
+    assert "nested too deeply" in _refusal(tmp_path / "deep.json", capsys)
+    assert '"overrides" must be a list' in _refusal(tmp_path / "overrides.json", capsys)
+
+
+def _refusal(g, capsys) -> str:
+    run_scenario_main([SCENARIO, "-o", str(g.with_suffix(".h5")), "--quiet", "--check", "--golden", str(g)])
+    return capsys.readouterr().err
+
+
+def test_stage_scales_read_the_stored_settings_and_fall_back_to_the_text(tmp_path):
+    """The tol of a stage is its stored resolved settings' (what the solve used); a file written before
+    settings were stored falls back to the scenario text stored in it."""
+    import h5py
+
+    out = tmp_path / "e.h5"
+    assert run_scenario_main([SCENARIO, "-o", str(out), "--quiet"]) == 0
+    text_tol = {k: s["tol"] for k, s in golden.stage_scales(out).items()}
+    with h5py.File(out, "r+") as f:
+        a = f["stages/01_buckle"].attrs
+        settings = json.loads(a["settings"])
+        settings["tol"] = 3e-7  # not the scenario text's: only the stored settings say so
+        a["settings"] = json.dumps(settings)
+    assert golden.stage_scales(out)["01_buckle"]["tol"] == 3e-7
+    assert golden.stage_scales(out)["00_supports"]["tol"] == text_tol["00_supports"]
+    with h5py.File(out, "r+") as f:
+        for key in f["stages"]:
+            del f["stages"][key].attrs["settings"]  # as an old file
+    assert {k: s["tol"] for k, s in golden.stage_scales(out).items()} == text_tol

@@ -126,6 +126,13 @@ def _disk_full_at_once(d, mp):
     mp.setattr(store, "_ds", full)
 
 
+def _disk_full_at_the_lock(d, mp):
+    def full(*args, **kw):  # the lock file is created (an inode is free) but its first write finds no room
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    mp.setattr(store.os, "ftruncate", full)
+
+
 def _check_nothing_written(d):
     assert not (d / "out.h5").exists() and _dot_files(d) == []
 
@@ -150,6 +157,8 @@ ROWS = [
         setup=_disk_full_after_stage_0, check=_check_first_stage_kept),
     Row("disk-full-at-the-first-stage", ["-o", "out.h5"], 2, "No space left on device (the disk is full)",
         setup=_disk_full_at_once, check=_check_nothing_written),
+    Row("disk-full-at-the-lock", ["-o", "out.h5"], 2, "cannot write the lock beside out.h5: No space left on device",
+        setup=_disk_full_at_the_lock, check=_check_nothing_written),
 ]
 
 

@@ -167,14 +167,16 @@ ROWS = [
     Row("pinned-join-of-a-pair-listed-twice", small(more=rod_b(), actions=(
         "\n      - {action: join, a: [a.end, b.start], b: [b.start, a.end]}")), 2,
         ["stages.0.actions.2.a: nodes 8 and 9 are already joined (by this join twice)"]),
-    Row("refine-tol-0", small(), 2, ["--refine-tol: 0.0 is not a relative error between 1e-09 and 0.5"],
+    Row("refine-tol-0", small(), 2, ["argument --refine-tol: '0' is not a relative error between 1e-09 and 0.5"],
         args=["--refine", "--refine-tol", "0"]),
-    Row("refine-tol--1", small(), 2, ["--refine-tol: -1.0 is not a relative error"],
+    Row("refine-tol--1", small(), 2, ["argument --refine-tol: '-1' is not a relative error"],
         args=["--refine", "--refine-tol", "-1"]),
-    Row("refine-tol-nan", small(), 2, ["--refine-tol: nan is not a relative error"],
+    Row("refine-tol-nan", small(), 2, ["argument --refine-tol: 'nan' is not a relative error"],
         args=["--refine", "--refine-tol", "nan"]),
-    Row("refine-tol-1e308", small(), 2, ["--refine-tol: 1e+308 is not a relative error"],
+    Row("refine-tol-1e308", small(), 2, ["argument --refine-tol: '1e308' is not a relative error"],
         args=["--refine", "--refine-tol", "1e308"]),
+    Row("refine-tol-without-refine", small(), 2, ["argument --refine-tol: 'inf' is not a relative error"],
+        args=["--validate", "--refine-tol", "inf"]),  # refused by the option's type, before anything is read
     # ------------------------------------------------------------------ confinement
     Row("file-absolute-system-file", _file_rod("/etc/passwd"), 2,
         ["geometry.rods.0.file.path: '/etc/passwd' lies outside the scenario's folder (case/)",
@@ -196,6 +198,16 @@ ROWS = [
     Row("file-outside-allowed-folder-is-read", _file_rod("../shared/rib.json"), 0, ["valid (1 stages, 3 nodes)"],
         make=_files({"shared/rib.json": "[[0, 0, 0], [0.5, 0, 0], [1, 0, 0]]"}),
         env={"BENDFORM_ALLOW_FILES": "{tmp}/shared"}),
+    Row("file-outside-allowed-by-option-is-read", _file_rod("../shared/rib.json"), 0, ["valid (1 stages, 3 nodes)"],
+        make=_files({"shared/rib.json": "[[0, 0, 0], [0.5, 0, 0], [1, 0, 0]]"}),
+        args=["--validate", "--allow-files", "{tmp}/shared"]),
+    Row("file-outside-allowed-by-option-file-only", _file_rod("../shared/other.json"), 2,
+        ["'../shared/other.json' lies outside the scenario's folder"],
+        make=_files({"shared/rib.json": "[[0, 0, 0], [1, 0, 0]]", "shared/other.json": "[[0, 0, 0], [1, 0, 0]]"}),
+        args=["--validate", "--allow-files", "{tmp}/shared/rib.json"]),
+    Row("file-outside-allowed-by-option-run", _file_rod("../shared/rib.json"), 0, ["wrote"],
+        make=_files({"shared/rib.json": "[[0, 0, 0], [0.5, 0, 0], [1, 0, 0]]"}),
+        args=["--allow-files", "{tmp}/elsewhere", "--allow-files", "{tmp}/shared", "-o", "{tmp}/out.h5"]),
     # ------------------------------------------------------------------ misleading messages
     Row("normal-1e300-is-a-direction", small(rod=", normal: [0, 0, 1.0e+300]"), 0, ["valid (1 stages, 9 nodes)"]),
     Row("normal-1e-300-is-a-direction", small(rod=", normal: [0, 1.0e-300, 1.0e-300]"), 0, ["valid"]),
@@ -213,9 +225,13 @@ def test_hostile_input_is_refused_cleanly_or_handled(row: Row, tmp_path, capsys,
         row.make(tmp_path)
     for k, v in row.env.items():
         monkeypatch.setenv(k, v.replace("{tmp}", str(tmp_path)))
+    args = [a.replace("{tmp}", str(tmp_path)) for a in row.args]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a RuntimeWarning would print a path of the installation
-        code = run_scenario_main([str(case / "s.yaml"), *row.args, "--quiet"])
+        try:
+            code = run_scenario_main([str(case / "s.yaml"), *args, "--quiet"])
+        except SystemExit as e:  # argparse's refusal of an option's value (its usage line and exit 2)
+            code = e.code
     out = capsys.readouterr()
     text = out.err + out.out
     assert code == row.code, text
@@ -364,3 +380,59 @@ def test_refine_uses_the_observed_order():
     exact = q[4] + (q[4] - q[3]) / (2 ** p - 1)
     true_error = abs(q[result.coarsest.level] - exact) / abs(exact)
     assert 0.8 < result.estimated_error / true_error < 1.25, (result.estimated_error, true_error)
+
+
+# ---------------------------------------------------------------------- stored runs altered by hand
+ALTERED = [
+    ("index-a-string", "index", "1", "index (a str where an int is expected)"),
+    ("residual-a-string", "residual", "small", "residual (a str where a float is expected)"),
+    ("index-an-array", "index", np.array([0, 1]), "index (an array of shape (2,) where an int is expected)"),
+    ("iterations-a-float", "iterations", 7.5, "iterations (a float where an int is expected)"),
+    ("converged-a-number", "converged", np.int64(1), "converged (an int where a bool is expected)"),
+    ("name-a-number", "name", 3, "name (an int where a str is expected)"),
+    ("wall-s-an-array", "wall_s", np.zeros(3), "wall_s (an array of shape (3,) where a float is expected)"),
+]
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("run")
+    (folder / "s.yaml").write_text(small())
+    out = folder / "s.h5"
+    assert run_scenario_main([str(folder / "s.yaml"), "-o", str(out), "--quiet"]) == 0
+    return out
+
+
+@pytest.mark.parametrize("case", ALTERED, ids=[c[0] for c in ALTERED])
+def test_scenario_history_refuses_altered_stage_attributes(case, small_run, tmp_path, capsys):
+    """A stage attribute of the wrong kind (edited with h5py or another tool) is a damaged run: exit 2 and
+    the store's words, never a traceback or a wrong number in the table."""
+    import shutil
+
+    import h5py
+
+    from review.cli import main as scenario_history_main
+
+    _, attr, value, words = case
+    out = tmp_path / "altered.h5"
+    shutil.copyfile(small_run, out)
+    assert scenario_history_main([str(out)]) == 0
+    capsys.readouterr()
+    with h5py.File(out, "r+") as f:
+        f["stages/00_load"].attrs[attr] = value
+    code = scenario_history_main([str(out)])
+    text = capsys.readouterr()
+    assert code == 2, text.out + text.err
+    assert f"error: {out}: damaged or altered: stage 00_load has the attribute {words}" in text.err, text.err
+    assert "Traceback" not in text.err + text.out
+
+
+def test_the_resume_command_keeps_the_allowed_files(tmp_path):
+    import argparse
+
+    from sequencer.cli import resume_command
+
+    args = argparse.Namespace(scenario="s.yaml", overrides=["solver.tol=1e-8"], allow_files=["../shared dir"],
+                              max_nodes=None)
+    assert resume_command(args, pathlib.Path("out.h5")) == ("run-scenario s.yaml --resume -o out.h5 --set "
+                                                            "solver.tol=1e-8 --allow-files '../shared dir'")
