@@ -211,8 +211,11 @@ def _draw(ax, run: Run, s: StageData, x: np.ndarray, values: np.ndarray, norm, v
         ax.plot(p[:, 0], p[:, 1], "s", mec="0.15", label="clamp", **style)[0].set_gid("clamps")
     if view.sector is not None:
         _sector_rays(ax, x, view)
+    _obstacles(ax, s, x, view)
     if loads:
         _loads(ax, s, x, view, nodes_shown)
+        if "final/contact_force" in s.data and np.array_equal(x, s.data["final/positions"]):
+            _contact_forces(ax, s, x, view, nodes_shown)
     ax.set_xlabel(view.xlabel, fontsize=7)
     ax.set_ylabel(view.ylabel, fontsize=7)
     ax.tick_params(labelsize=6)
@@ -282,6 +285,74 @@ def _loads(ax, s: StageData, x: np.ndarray, view: View, nodes_shown: np.ndarray)
             if np.abs(d).max() > 1e-3 * span:
                 ax.quiver(base[:, 0], base[:, 1], d[:, 0], d[:, 1], color="tab:blue", alpha=0.6,
                           label="self-weight", **{**kw, "width": 0.004, "zorder": 5})
+
+
+def _obstacle_points(kind: int, point, normal, radius, half, axes, lo, hi) -> np.ndarray:
+    """(k, 3) points of an obstacle's surface within the box lo..hi (planes, cylinders) or its corners (boxes),
+    whose projected convex hull is the obstacle as a panel sees it."""
+    if kind == 2:
+        corners = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float) * half
+        return point + corners @ axes
+    a = np.asarray(normal, float)
+    e1 = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(a, e1)
+    size = float(np.linalg.norm(hi - lo))
+    u = np.linspace(-size, size, 41)
+    if kind == 0:
+        pts = point + u[:, None, None] * e1 + u[None, :, None] * e2
+    else:  # a cylinder: rings along its axis
+        t = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+        ring = radius * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
+        pts = point + u[:, None, None] * a + ring[None, :, :]
+    pts = pts.reshape(-1, 3)
+    inside = np.all((pts >= lo) & (pts <= hi), axis=1)
+    return pts[inside]
+
+
+def _obstacles(ax, s: StageData, x: np.ndarray, view: View) -> None:
+    """Rigid obstacles (ground planes, drums, blocks) as grey areas: their surface within the model's box,
+    as this panel sees it."""
+    kinds = s.data.get("supports/obstacle_kind")
+    if kinds is None or not len(kinds):
+        return
+    from scipy.spatial import ConvexHull, QhullError
+
+    span = _span(x)
+    lo, hi = x.min(axis=0) - 0.15 * span, x.max(axis=0) + 0.15 * span
+    for k, kind in enumerate(kinds):
+        pts = _obstacle_points(int(kind), s.data["supports/obstacle_point"][k], s.data["supports/obstacle_normal"][k],
+                               float(s.data["supports/obstacle_radius"][k]), s.data["supports/obstacle_half_size"][k],
+                               s.data["supports/obstacle_axes"][k], lo, hi)
+        if pts.shape[0] < 3:
+            continue
+        p = view.project(pts)
+        try:
+            hull = p[ConvexHull(p).vertices]
+        except (QhullError, ValueError):  # seen edge-on: a line
+            d = p - p.mean(axis=0)
+            axis = np.linalg.svd(d, full_matrices=False)[2][0]
+            t = d @ axis
+            ends = p.mean(axis=0) + np.outer([t.min(), t.max()], axis)
+            ax.plot(ends[:, 0], ends[:, 1], color="0.45", lw=2.0, zorder=0.5, label="obstacle")
+            continue
+        ax.fill(hull[:, 0], hull[:, 1], facecolor="0.88", edgecolor="0.55", lw=0.8, zorder=0.5, label="obstacle")
+
+
+def _contact_forces(ax, s: StageData, x: np.ndarray, view: View, nodes_shown: np.ndarray) -> None:
+    """Contact forces (from other bodies and obstacles) on the nodes of a final state as green arrows, the
+    largest 10 % of the model's size long."""
+    f = s.data["final/contact_force"]
+    size = np.linalg.norm(f, axis=1)
+    if not size.size or size.max() <= 0:
+        return
+    on = np.flatnonzero((size > 1e-3 * size.max()) & nodes_shown)
+    if not on.size:
+        return
+    base = view.project(x[on])
+    d = view.project(x[on] + f[on] * (0.1 * _span(x) / size.max())) - base
+    ax.quiver(base[:, 0], base[:, 1], d[:, 0], d[:, 1], color="tab:green", angles="xy", scale_units="xy", scale=1,
+              width=0.004, zorder=5, alpha=0.8, label="contact force")
 
 
 def _limits(ax, p: np.ndarray) -> None:

@@ -430,6 +430,15 @@ class RunWriter:
         if r.model.framed:
             _ds(s, "clamp_normal", sup.clamp_normal)
             _ds(s, "fork_nodes", sup.fork_nodes)
+        obstacles = getattr(sup, "obstacles", ())
+        if obstacles:  # rigid contact partners: kind 0 plane, 1 cylinder, 2 box (physics.contact.Obstacle)
+            kinds = {"plane": 0, "cylinder": 1, "box": 2}
+            _ds(s, "obstacle_kind", np.array([kinds[o.kind] for o in obstacles], np.int64))
+            _ds(s, "obstacle_point", np.array([o.point for o in obstacles], float))
+            _ds(s, "obstacle_normal", np.array([o.normal for o in obstacles], float))
+            _ds(s, "obstacle_radius", np.array([o.radius for o in obstacles], float))
+            _ds(s, "obstacle_half_size", np.array([o.half_size for o in obstacles], float))
+            _ds(s, "obstacle_axes", np.array([o.axes for o in obstacles], float))
         lo = g.create_group("loads")
         _ds(lo, "force", r.loads.force)
         _ds(lo, "gravity", r.loads.gravity)

@@ -320,3 +320,24 @@ def test_friction_gradient_and_hessian_by_differences():
     tube[model.rod_node_list[model.rod_names.index("s")]] = False
     g_err, h_err = _fd_columns(system, X0, tube.reshape(-1), exact_hessian=True)
     assert g_err < 1e-6 and h_err < 1e-6
+
+
+def test_obstacles_and_contact_forces_are_stored_and_drawn(tmp_path):
+    """A contact scenario's run stores its obstacles and contact forces, and the stress picture draws both."""
+    from review.pictures import stress_figure
+    from review.stored import load_run
+    from sequencer.cli import run_scenario_main
+
+    out = tmp_path / "ground.h5"
+    assert run_scenario_main(["strip_on_ground.yaml", "-o", str(out), "--quiet"]) == 0
+    run = load_run(out)
+    lift = run.stage("lift")
+    assert lift.data["supports/obstacle_kind"].tolist() == [0]
+    fz = lift.data["final/contact_force"][:, 2]
+    assert fz.sum() == pytest.approx(7850 * 0.02 * 0.002 * 9.81 * 1.5 - 1.0526, rel=2e-3)  # weight less the lift
+    fig = stress_figure(run)
+    labels = {t.get_text() for t in fig.legends[0].get_texts()}
+    assert {"obstacle", "contact force"} <= labels
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
