@@ -14,6 +14,7 @@ the original run and the continued run equals an uninterrupted one.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
@@ -262,8 +263,9 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
             settings.previous_loads = prev_loads
         resolved = {**resolved_options(settings), "record_every": settings.record_every}
         rec.offset, rec.current = iterations, j
-        state, rep = solve(ctx.model, ctx.supports, ctx.loads,
-                           State(position=np.array(start, copy=True), director=d), settings, method=plan.method)
+        with _numeric_warnings(warnings):
+            state, rep = solve(ctx.model, ctx.supports, ctx.loads,
+                               State(position=np.array(start, copy=True), director=d), settings, method=plan.method)
         iterations += rep.iterations
         wall += rep.wall_s
         hist["residual"].append(np.asarray(rep.history.get("residual", []), float))
@@ -302,8 +304,9 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
                            converged=rep.converged, iterations=rep.iterations, residual=rep.residual))
         if not rep.converged:
             break
-    res = evaluate(ctx.model, ctx.supports, ctx.loads, State(position=x, director=d))
-    gap = clearance(ctx.model, ctx.supports, State(position=x, director=d))
+    with _numeric_warnings(warnings):
+        res = evaluate(ctx.model, ctx.supports, ctx.loads, State(position=x, director=d))
+        gap = clearance(ctx.model, ctx.supports, State(position=x, director=d))
     if converged:
         bad = _non_finite(x, res)
         if bad:  # whatever the solver said: a non-finite result is never a converged stage
@@ -411,6 +414,28 @@ def _non_finite(x: np.ndarray, res) -> str:
     named = [("positions", x), ("reactions", res.reactions), ("axial forces", res.bar_axial_force),
              ("bending moments", res.hinge_bending_moment)]
     return ", ".join(name for name, a in named if not np.all(np.isfinite(np.asarray(a, float))))
+
+
+@contextlib.contextmanager
+def _numeric_warnings(into: list[str]):
+    """RuntimeWarnings within the block (numpy's overflow, invalid value, divide by zero) become the stage's
+    warnings, each distinct one once, in words: never printed by Python with a file of the installation.
+    Other warnings pass on as they were."""
+    import warnings as pywarnings
+
+    with pywarnings.catch_warnings(record=True) as seen:
+        pywarnings.simplefilter("always", RuntimeWarning)
+        try:
+            yield
+        finally:
+            others = [w for w in seen if not issubclass(w.category, RuntimeWarning)]
+            for w in seen:
+                if issubclass(w.category, RuntimeWarning):
+                    line = f"a numerical warning while solving: {w.message}"
+                    if line not in into:
+                        into.append(line)
+    for w in others:
+        pywarnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _dedupe(lines: list[str]) -> list[str]:

@@ -436,3 +436,37 @@ def test_the_resume_command_keeps_the_allowed_files(tmp_path):
                               max_nodes=None)
     assert resume_command(args, pathlib.Path("out.h5")) == ("run-scenario s.yaml --resume -o out.h5 --set "
                                                             "solver.tol=1e-8 --allow-files '../shared dir'")
+
+
+def test_runtime_warnings_while_solving_become_stage_warnings(tmp_path, capsys, monkeypatch):
+    """numpy's RuntimeWarnings inside a solve are caught per stage: each distinct one a stage warning (printed
+    and stored), in words, without the file of the installation Python would name."""
+    import h5py
+
+    import sequencer.runner as runner
+
+    real = runner.solve
+
+    def noisy(*args, **kw):
+        with np.errstate(over="warn", invalid="warn"):
+            for _ in range(3):  # the same warning three times: said once
+                np.array([1e300]) * np.array([1e300])
+            np.array([np.inf]) - np.array([np.inf])
+        return real(*args, **kw)
+
+    monkeypatch.setattr(runner, "solve", noisy)
+    p = tmp_path / "s.yaml"
+    p.write_text(small())
+    out = tmp_path / "s.h5"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # one escaping the runner would fail the run here
+        assert run_scenario_main([str(p), "-o", str(out), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if "numerical warning" in ln]
+    assert lines == ["warning: stage 0 'load': a numerical warning while solving: overflow encountered in multiply",
+                     "warning: stage 0 'load': a numerical warning while solving: invalid value encountered in "
+                     "subtract"], err
+    assert "site-packages" not in err and ".py" not in err
+    with h5py.File(out) as f:
+        stored = f["stages/00_load"].attrs["warnings"]
+    assert "a numerical warning while solving: overflow encountered in multiply" in stored
