@@ -317,7 +317,7 @@ def load_sweep(path: str | Path) -> Sweep:
     rel = path.parent / scen
     if rel.exists() and rel.resolve() == path.resolve():
         raise where.err(("scenario",), "names this sweep file itself; give the base scenario")
-    scenario = str(rel) if rel.exists() else scen
+    scenario = _base_scenario(scen, path, where)
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
         raise where.err(("name",), f"letters, digits, '_' and '-' only, got {name!r}")
@@ -341,6 +341,33 @@ def load_sweep(path: str | Path) -> Sweep:
                     where=where)
     check_chart(sw, sw.chart, where)
     return sw
+
+
+def _base_scenario(scen: str, sweep_file: Path, where: "_Where") -> str:
+    """The base scenario a sweep file names: a file in the sweep's folder or its subfolders (links followed),
+    or one allowed with --allow-files / $BENDFORM_ALLOW_FILES (:func:`sequencer.build.may_read`), else the
+    bundled scenario of that bare name. Any other path is refused before it is opened, so a sweep from
+    elsewhere neither reads nor tells of files outside its folder (not even whether they exist)."""
+    from sequencer.build import ALLOW_FILES_ENV, may_read
+
+    folder = sweep_file.parent
+    rel = folder / scen
+    bare = Path(scen).parent == Path(".")
+    if may_read(rel, folder):
+        if rel.exists() or not bare:
+            return str(rel)  # a missing path is reported by the loader ("no such file")
+    elif not bare or rel.exists() or rel.is_symlink():  # a link in the folder to elsewhere: refused too
+        raise where.err(("scenario",), f"{scen!r} lies outside the sweep's folder ({folder.resolve().name}/): a "
+                                       f"sweep reads its base scenario from its own folder and subfolders, or a "
+                                       f"bundled scenario by its bare name; allow others with the environment "
+                                       f"variable {ALLOW_FILES_ENV}")
+    import scenarios
+
+    bundled = Path(scenarios.__file__).parent / scen
+    for candidate in (bundled, bundled.with_name(bundled.name + ".yaml")):
+        if candidate.is_file():
+            return str(candidate)
+    return scen  # neither: the loader's message lists the bundled names that are close
 
 
 def check_chart(sweep: Sweep, chart: Chart, where: _Where | None = None) -> None:

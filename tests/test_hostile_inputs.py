@@ -470,3 +470,39 @@ def test_runtime_warnings_while_solving_become_stage_warnings(tmp_path, capsys, 
     with h5py.File(out) as f:
         stored = f["stages/00_load"].attrs["warnings"]
     assert "a numerical warning while solving: overflow encountered in multiply" in stored
+
+
+# ---------------------------------------------------------------------- a sweep's base scenario
+SWEEP = "name: s\nscenario: {scenario}\naxes:\n  solver.tol: [1.0e-8, 1.0e-9]\n"
+
+
+@pytest.mark.parametrize("given, refused", [
+    ("../outside.yaml", True), ("{tmp}/outside.yaml", True), ("link.yaml", True), ("/etc/passwd", True),
+    ("inside.yaml", False), ("sub/inside.yaml", False), ("elastica.yaml", False)],
+    ids=["climbing-out", "absolute", "symlink-out", "system-file", "beside", "subfolder", "bundled"])
+def test_a_sweep_reads_its_scenario_only_from_its_folder_or_the_bundled_ones(given, refused, tmp_path,
+                                                                            monkeypatch):
+    """A sweep file from elsewhere must not read (or tell of) a scenario outside its folder, unless allowed."""
+    from sequencer.errors import ScenarioError
+    from sweeps.spec import load_sweep
+
+    case = tmp_path / "case"
+    (case / "sub").mkdir(parents=True)
+    for p in (tmp_path / "outside.yaml", case / "inside.yaml", case / "sub" / "inside.yaml"):
+        p.write_text(small())
+    (case / "link.yaml").symlink_to(tmp_path / "outside.yaml")
+    given = given.replace("{tmp}", str(tmp_path))
+    (case / "sw.yaml").write_text(SWEEP.format(scenario=given))
+    if not refused:
+        sweep = load_sweep(case / "sw.yaml")
+        expected = "elastica.yaml" if given == "elastica.yaml" else str(case / given)
+        assert sweep.scenario.endswith(expected) and pathlib.Path(sweep.scenario).is_file()
+        return
+    with pytest.raises(ScenarioError) as e:
+        load_sweep(case / "sw.yaml")
+    msg = str(e.value)
+    assert f"sw.yaml:2: scenario: {given!r} lies outside the sweep's folder (case/)" in msg, msg
+    assert "BENDFORM_ALLOW_FILES" in msg and "root:" not in msg
+    monkeypatch.setenv("BENDFORM_ALLOW_FILES", str(tmp_path / "outside.yaml"))
+    if given != "/etc/passwd":  # allowed: read
+        assert pathlib.Path(load_sweep(case / "sw.yaml").scenario).resolve() == tmp_path / "outside.yaml"
