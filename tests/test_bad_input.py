@@ -227,9 +227,11 @@ def test_a_utilisation_above_1_is_a_warning_and_a_table_column(tmp_path, capsys)
     assert "supports" not in err  # stage 0 carries no load
     assert run_scenario_main(["euler.yaml", "-o", str(out), "--set", "materials.steel.strength=1.0e6"]) == 0
     table = capsys.readouterr().out
-    header = next(line for line in table.splitlines() if line.startswith("stage "))
-    assert header.split()[-1] == "max_util"
-    assert next(line for line in table.splitlines() if line.startswith("buckle")).endswith("19.2 !")
+    header = next(line for line in table.splitlines() if line.startswith("stage ")).split()
+    assert "max_util" in header
+    row = next(line for line in table.splitlines() if line.startswith("buckle"))
+    # the max_util cell ("19.2 !"), then the clearance (the columns are tubes far apart: nothing near)
+    assert row.split()[header.index("max_util"):] == ["19.2", "!", "free"]
 
 
 def test_no_warning_without_a_strength(tmp_path, capsys):
