@@ -1,4 +1,4 @@
-"""One folder, one concern: the import rules between physics/, sequencer/, review/ and sweeps/.
+"""One folder, one concern: the import rules between physics/, sequencer/, review/, sweeps/ and hops/.
 
 Read from the source files (every import, also those inside functions), so a rule is broken only by
 code that imports, not by a docstring naming a module.
@@ -14,7 +14,7 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ("physics", "sequencer", "review", "sweeps")
+PACKAGES = ("physics", "sequencer", "review", "sweeps", "hops")
 
 
 def _imports(path: pathlib.Path) -> set[str]:
@@ -53,13 +53,13 @@ def test_every_package_says_what_it_is_and_may_import(package):
 
 def test_physics_imports_no_yaml_hdf5_or_upper_package():
     for p in _files("physics"):
-        bad = _top(_imports(p)) & {"yaml", "h5py", "pydantic", "sequencer", "review", "sweeps"}
+        bad = _top(_imports(p)) & {"yaml", "h5py", "pydantic", "sequencer", "review", "sweeps", "hops"}
         assert not bad, (p.relative_to(ROOT), bad)
 
 
 def test_sequencer_imports_neither_review_nor_sweeps():
     for p in _files("sequencer"):
-        bad = _top(_imports(p)) & {"review", "sweeps"}
+        bad = _top(_imports(p)) & {"review", "sweeps", "hops"}
         assert not bad, (p.relative_to(ROOT), bad)
 
 
@@ -69,7 +69,7 @@ def test_review_uses_only_the_store_of_sequencer():
                "sequencer.tables.STAGE_HEADER", "sequencer.tables.stage_row", "sequencer.tables.table"}
     for p in _files("review"):
         names = _imports(p)
-        assert not _top(names) & {"sweeps", "physics", "yaml", "pydantic"}, p.relative_to(ROOT)
+        assert not _top(names) & {"sweeps", "hops", "physics", "yaml", "pydantic"}, p.relative_to(ROOT)
         seq = {n for n in names if n.split(".")[0] == "sequencer"}
         assert seq <= allowed, (p.relative_to(ROOT), seq - allowed)
 
@@ -80,9 +80,21 @@ def test_sweeps_use_the_public_api_store_errors_and_yaml_reading_of_sequencer():
                | {f"sequencer.{n}" for n in public})
     for p in _files("sweeps"):
         names = _imports(p)
-        assert "review" not in _top(names), p.relative_to(ROOT)
+        assert not _top(names) & {"review", "hops"}, p.relative_to(ROOT)
         seq = {n for n in names if n.split(".")[0] == "sequencer"}
         seq = {n for n in seq if not n.startswith(("sequencer.errors.", "sequencer.yamlio.", "sequencer.tables."))}
+        assert seq <= allowed, (p.relative_to(ROOT), seq - allowed)
+
+
+def test_hops_uses_the_public_api_store_errors_and_tables_of_sequencer():
+    # Grasshopper's components run scenarios (load_scenario, run) and read the stored runs back
+    allowed = {"sequencer", "sequencer.load_scenario", "sequencer.run", "sequencer.store", "sequencer.errors",
+               "sequencer.tables"}
+    for p in _files("hops"):
+        names = _imports(p)
+        assert not _top(names) & {"physics", "review", "sweeps", "h5py"}, p.relative_to(ROOT)
+        seq = {n for n in names if n.split(".")[0] == "sequencer"}
+        seq = {n for n in seq if not n.startswith(("sequencer.errors.", "sequencer.tables.", "sequencer.store."))}
         assert seq <= allowed, (p.relative_to(ROOT), seq - allowed)
 
 
@@ -101,7 +113,7 @@ def test_schema_does_not_import_build():
 
 
 def test_the_packages_are_lazy_and_the_commands_share_the_stage_table():
-    code = ("import sys, sequencer, review, sweeps; "
+    code = ("import sys, sequencer, review, sweeps, hops; "
             "assert not [m for m in ('numpy', 'h5py', 'sequencer.schema') if m in sys.modules], sys.modules; "
             "from sequencer import load_scenario, resolve_path; assert load_scenario.__module__ == 'sequencer.load'; "
             "import review.cli, sequencer.cli; assert review.cli.STAGE_HEADER == sequencer.cli.STAGE_HEADER; "
