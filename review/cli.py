@@ -2,7 +2,9 @@
 
 Reads through :mod:`sequencer.store` only. Exit codes: 0 success; 2 not a
 run (not HDF5, damaged, or stages without their attributes: the message names the file and what is
-wrong), an unknown stage or a missing optional package.
+wrong), an unknown stage, a missing optional package, or a picture or export that cannot be written (a full
+disk, a device such as /dev/full: each file is written whole or not at all, and "wrote" names only files
+that were).
 """
 
 from __future__ import annotations
@@ -76,6 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _review(args, path)
     except store.DamagedRunError as e:  # a damaged file, or stages without their attributes
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    except store.OutputError as e:  # a picture or export that could not be written (a full disk): none left
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
     except KeyError as e:  # a stage group without one of the datasets this review reads
@@ -200,27 +205,30 @@ def beside(run: Path, out: str) -> Path:
     return run.parent / p if p.parent == Path(".") and not p.is_absolute() else p
 
 
-def _export(path: Path, stages, fmt: str) -> list[Path]:
+def _export(path: Path, stages, fmt: str):
+    """Write each stage's file and yield its path once it is whole (each written through
+    :func:`outfile.replacing`: a full disk raises OutputError and leaves no part of that file)."""
     from sequencer import store
+
+    from . import outfile
 
     model = store.read_model(path)
     names = [str(n.decode() if isinstance(n, bytes) else n) for n in model["rod_names"]]
-    out = []
     for s in stages:
         x = store.read_stage(path, s.key)["final/positions"]
         f = path.with_name(f"{path.stem}.{s.key}.{fmt}")
-        if fmt == "csv":
-            with f.open("w", newline="") as fh:
-                w = csv.writer(fh)
-                w.writerow(["rod", "index", "node", "x", "y", "z"])
-                for name, r in zip(names, model["rod_nodes"]):
-                    for k, node in enumerate(r[r >= 0]):
-                        w.writerow([name, k, int(node), *(f"{v:.17g}" for v in x[node])])
-        else:
-            rods = {name: x[r[r >= 0]].tolist() for name, r in zip(names, model["rod_nodes"])}
-            f.write_text(json.dumps({"stage": s.attrs["name"], "positions": x.tolist(), "rods": rods}))
-        out.append(f)
-    return out
+        with outfile.replacing(f) as work:
+            if fmt == "csv":
+                with work.open("w", newline="") as fh:
+                    w = csv.writer(fh)
+                    w.writerow(["rod", "index", "node", "x", "y", "z"])
+                    for name, r in zip(names, model["rod_nodes"]):
+                        for k, node in enumerate(r[r >= 0]):
+                            w.writerow([name, k, int(node), *(f"{v:.17g}" for v in x[node])])
+            else:
+                rods = {name: x[r[r >= 0]].tolist() for name, r in zip(names, model["rod_nodes"])}
+                work.write_text(json.dumps({"stage": s.attrs["name"], "positions": x.tolist(), "rods": rods}))
+        yield f
 
 
 

@@ -27,6 +27,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import outfile
 from .stored import (Ring, Run, StageData, directors_or_final, final_field, frame_fields,
                      frames_or_final, ribbons, ring_of, rod_strips, shown_frames, stage_peak)
 
@@ -375,9 +376,9 @@ def plot_run(run: Run, out: Path, stages: list[StageData] | None = None, dpi: in
     plt = _mpl()
     fig = stress_figure(run, stages)
     scale = dict(fig.colour_scale)
-    out.parent.mkdir(parents=True, exist_ok=True)
     try:
-        fig.savefig(out, dpi=dpi)
+        with outfile.replacing(out) as work:  # whole or not at all (OutputError on a full disk)
+            fig.savefig(work, dpi=dpi)
     finally:
         plt.close(fig)
     return scale
@@ -581,10 +582,11 @@ def animate_stage(run: Run, s: StageData, out: Path, max_frames: int = 40, fps: 
 
     fig, frame, count = animation_figure(run, s, max_frames, view)
     try:
-        anim = FuncAnimation(fig, frame, frames=count, blit=False)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        anim.save(str(out), writer=PillowWriter(fps=fps), dpi=dpi)
+        with outfile.replacing(out) as work:  # whole or not at all (OutputError on a full disk)
+            anim = FuncAnimation(fig, frame, frames=count, blit=False)
+            anim.save(str(work), writer=PillowWriter(fps=fps), dpi=dpi)
+            with Image.open(work) as im:  # Pillow merges identical consecutive frames: count what was written
+                written = int(getattr(im, "n_frames", 1))
     finally:
         plt.close(fig)
-    with Image.open(out) as im:  # Pillow merges identical consecutive frames: count what was written
-        return int(getattr(im, "n_frames", 1))
+    return written

@@ -9,10 +9,12 @@ curves from .3dm files into rods is part of the scenario language
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 
 import numpy as np
 
+from . import outfile
 from .stored import Run, StageData
 
 
@@ -104,7 +106,7 @@ def write_run(run: Run, out: Path) -> Path:
             kind = "splice" if frozenset((int(a), int(b))) in spliced else "bolt"
             mid = 0.5 * (x[a] + x[b])
             model.Objects.AddPoint(r3.Point3d(*map(float, mid)), attrs(f"{kind} {int(a)}-{int(b)}", jdx))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if not model.Write(str(out), 7):
-        raise OSError(f"rhino3dm could not write {out}")
+    with outfile.replacing(out) as work:  # whole or not at all (OutputError on a full disk)
+        if not model.Write(str(work), 7):
+            raise OSError(errno.EIO, "rhino3dm could not write the file")
     return out

@@ -26,6 +26,7 @@ import numpy as np
 
 from sequencer import tables
 
+from . import outfile
 from .stored import (Run, StageData, directors_or_final, final_field, frame_fields, frames_or_final, ribbons,
                      shown_frames, stage_peak)
 
@@ -312,13 +313,13 @@ def write_html(run: Run, out: str | Path, opening: int = 0) -> Path:
     ``opening`` (the first by default)."""
     fig = build_figure(run, opening)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     # on load, show the opening frame through the slider's own command, so the slider and the stage menu
     # name it (plotly binds both to the animation's current frame)
     name = fig.layout.sliders[0].steps[fig.layout.sliders[0].active].args[0][0]
     post = ("var gd = document.getElementById('{plot_id}');\n"
             f"Plotly.animate(gd, [{json.dumps(name)}], {{mode: 'immediate', frame: {{duration: 0, redraw: true}}, "
             "transition: {duration: 0}});")
-    fig.write_html(str(out), include_plotlyjs=True, full_html=True, auto_play=False, post_script=post,
-                   config={"displaylogo": False, "responsive": True})
+    with outfile.replacing(out) as work:  # whole or not at all (OutputError on a full disk)
+        fig.write_html(str(work), include_plotlyjs=True, full_html=True, auto_play=False, post_script=post,
+                       config={"displaylogo": False, "responsive": True})
     return out

@@ -39,6 +39,8 @@ import numpy as np
 
 from sequencer import store
 
+from . import outfile
+
 _TYPES = {"float64": ("Float", "8"), "float32": ("Float", "4"), "int64": ("Int", "8"), "int32": ("Int", "4")}
 
 
@@ -221,7 +223,7 @@ def write_xdmf(run: str | Path, out: str | Path | None = None) -> Path:
             _frame_grid(refs, s.key, f, n, i + (f + 1) / (F + 1), series, rib)
         _frame_grid(refs, s.key, None, n, i + 1.0, series, rib)
     ET.indent(root)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text('<?xml version="1.0" ?>\n<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>\n'
-                   + ET.tostring(root, encoding="unicode") + "\n", encoding="utf-8")
+    with outfile.replacing(out) as work:  # whole or not at all (OutputError on a full disk)
+        work.write_text('<?xml version="1.0" ?>\n<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>\n'
+                        + ET.tostring(root, encoding="unicode") + "\n", encoding="utf-8")
     return out

@@ -227,3 +227,142 @@ def test_scenario_history_reads_the_published_file_not_the_working_file(tmp_path
     err = capsys.readouterr().err
     assert "private working file of a run" in err and f"read the published file {out}" in err, err
     assert scenario_history_main([str(out)]) == 0
+
+
+# ---------------------------------------------------------------------- scenario-history's own files
+def _enospc_after(write_some):
+    """A writer that puts a few bytes into its target, then finds the disk full (as a real full disk does)."""
+    def writer(self, target, *args, **kw):
+        write_some(target)
+        raise OSError(errno.ENOSPC, "No space left on device")
+    return writer
+
+
+def _partial(target) -> None:
+    pathlib.Path(str(target)).write_bytes(b"half a file")
+
+
+def _full_savefig(mp):
+    import matplotlib.figure
+
+    mp.setattr(matplotlib.figure.Figure, "savefig", _enospc_after(_partial))
+
+
+def _full_gif(mp):
+    import matplotlib.animation
+
+    mp.setattr(matplotlib.animation.Animation, "save", _enospc_after(_partial))
+
+
+def _full_html(mp):
+    import plotly.graph_objects as go
+
+    mp.setattr(go.Figure, "write_html", _enospc_after(_partial))
+
+
+def _full_text(mp):
+    real = pathlib.Path.write_text
+
+    def write_text(self, data, *args, **kw):
+        real(self, data[:10], *args, **kw)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    mp.setattr(pathlib.Path, "write_text", write_text)
+
+
+def _full_csv(mp):
+    import csv
+
+    class Full:
+        def __init__(self, fh, *a, **kw):
+            self.fh = fh
+
+        def writerow(self, row):
+            self.fh.write("rod,")
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    mp.setattr(csv, "writer", Full)
+
+
+@dataclass
+class ReviewRow:
+    id: str
+    args: list[str]
+    target: str
+    """The file that must not be left behind (or, with ``old``, must keep its old bytes)."""
+    phrase: str
+    full: Callable | None = None
+    """full(monkeypatch): make the writer find the disk full."""
+    old: bytes | None = None
+    """The target's content before the run (a picture from an earlier review)."""
+
+
+FULL = "No space left on device (the disk is full); nothing was written"
+REVIEW_ROWS = [
+    ReviewRow("plot-disk-full", ["--plot", "p.png"], "p.png", FULL, _full_savefig),
+    ReviewRow("plot-disk-full-keeps-the-old-picture", ["--plot", "p.png"], "p.png", FULL, _full_savefig,
+              old=b"an earlier picture"),
+    ReviewRow("plot-to-dev-full", ["--plot", "/dev/full"], "/dev/full",
+              "/dev/full: exists and is not a regular file (a device or a pipe)"),
+    ReviewRow("animate-disk-full", ["--animate", "buckle", "b.gif"], "b.gif", FULL, _full_gif),
+    ReviewRow("animate-to-dev-full", ["--animate", "buckle", "/dev/full"], "/dev/full", "not a regular file"),
+    ReviewRow("html-disk-full", ["--html", "v.html"], "v.html", FULL, _full_html),
+    ReviewRow("export-json-disk-full", ["--export", "json"], "e.00_pin-ends.json", FULL, _full_text),
+    ReviewRow("export-csv-disk-full", ["--export", "csv"], "e.00_pin-ends.csv", FULL, _full_csv),
+    ReviewRow("xdmf-disk-full", ["--xdmf", "e.xdmf"], "e.xdmf", FULL, _full_text),
+    ReviewRow("plot-into-a-folder", ["--plot", "sub"], "sub", "sub: is a directory"),
+]
+
+
+@pytest.fixture(scope="module")
+def review_run(tmp_path_factory):
+    from sequencer import load_scenario, run
+
+    out = tmp_path_factory.mktemp("review") / "e.h5"
+    assert run(load_scenario("elastica.yaml"), out).ok
+    return out
+
+
+@pytest.mark.parametrize("row", REVIEW_ROWS, ids=[r.id for r in REVIEW_ROWS])
+def test_review_files_are_whole_or_not_written(row: ReviewRow, review_run, tmp_path, monkeypatch, capsys):
+    """A full disk while scenario-history writes a picture, viewer or export: exit 2, one sentence, no
+    0-byte or half file (an earlier one kept as it was), no working file, and no "wrote" for it."""
+    from review.cli import main as scenario_history_main
+
+    run_file = tmp_path / "e.h5"
+    run_file.write_bytes(review_run.read_bytes())
+    (tmp_path / "sub").mkdir()
+    target = pathlib.Path(row.target) if row.target.startswith("/") else tmp_path / row.target
+    if row.old is not None:
+        target.write_bytes(row.old)
+    if row.full:
+        row.full(monkeypatch)
+    code = scenario_history_main([str(run_file), *row.args])
+    monkeypatch.undo()
+    out = capsys.readouterr()
+    assert code == 2, out.out + out.err
+    assert row.phrase in out.err, out.err
+    assert "Traceback" not in out.err and f"wrote {target}" not in out.out, out.out
+    assert len(out.err.strip().splitlines()) == 1, out.err  # one sentence
+    if row.old is not None:
+        assert target.read_bytes() == row.old
+    elif target.is_relative_to(tmp_path) and not target.is_dir():
+        assert not target.exists()
+    assert _dot_files(tmp_path) == [], _dot_files(tmp_path)
+
+
+def test_review_files_are_written_whole_where_there_is_room(review_run, tmp_path, capsys):
+    """The same outputs on a disk with room: written, named, and no working file left."""
+    from review.cli import main as scenario_history_main
+
+    run_file = tmp_path / "e.h5"
+    run_file.write_bytes(review_run.read_bytes())
+    (tmp_path / "old.png").write_bytes(b"an earlier picture")
+    (tmp_path / "link.png").symlink_to("old.png")
+    assert scenario_history_main([str(run_file), "--plot", "link.png", "--export", "json", "--xdmf", "e.xdmf"]) == 0
+    out = capsys.readouterr().out
+    assert f"wrote {tmp_path / 'link.png'}" in out and f"wrote {tmp_path / 'e.00_pin-ends.json'}" in out
+    assert (tmp_path / "link.png").is_symlink()  # written through the link: the picture replaces its target
+    assert (tmp_path / "old.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "e.xdmf").read_text().startswith("<?xml")
+    assert _dot_files(tmp_path) == []
