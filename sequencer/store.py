@@ -8,7 +8,8 @@ Layout::
                             hinge_nodes (h,3), hinge_section_modulus (h,) [m3] (I / c), hinge_strength (h,) [Pa]
                             (NaN where the material has none), rod_model (r,) (which model each rod got);
                             with framed rods also edge_nodes (t,2), edge_director0 (t,3), hinge_framed (h,),
-                            rod_framed (r,), rod_width (r,) [m] (the section width, for ribbons)
+                            rod_framed (r,), rod_width (r,) [m] (the section width, for ribbons),
+                            hinge_rest_strain (h,3) (rest kappa1, kappa2, twist: the rest shape, for cut files)
     /stages/NN_<name>/      attrs: name, index, solver, converged, reason, iterations, residual, wall_s,
                             increments, passed, failures, complete (set last), warnings (the sentences the
                             console printed, one a line), settings (JSON: every option of the stage's solver
@@ -347,6 +348,7 @@ class RunWriter:
                 _ds(g, "hinge_framed", model.hinge_framed)
                 _ds(g, "rod_framed", model.rod_framed)
                 _ds(g, "rod_width", model.rod_width)
+                _ds(g, "hinge_rest_strain", model.hinge_rest_strain)
             self.f.create_group("stages", track_order=True)
         else:
             check_run(self.path)
