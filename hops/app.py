@@ -156,6 +156,12 @@ class BendformHops(base.HopsBase):
                                  handler=handler)
             self._components[comp.uri] = comp
 
+    def warm(self) -> None:
+        """Import the solvers and the store now (about a second), not on the first request."""
+        import sequencer
+
+        sequencer.load_scenario, sequencer.run  # noqa: B018 - importing is the point
+
     # the GET listing: optional inputs say AtLeast 0 (Hops then solves with them empty), defaults kept
     def _describe(self, comp) -> dict:
         d = comp.encode()
@@ -281,8 +287,9 @@ def _coerce(spec: In, kind: str, data: str):
 
 
 # ------------------------------------------------------------------------------------------ solving
-def _scenario_source(text: str, folder: Path) -> tuple[str, str | None]:
-    """(scenario name or path, YAML text or None): several lines are YAML text, one line a file or bundled name."""
+def _scenario_source(text: str) -> tuple[str, str | None]:
+    """(scenario name or path, YAML text or None): several lines are YAML text (named scenario.yaml, its
+    relative file: and rhino: paths taken from the server's working folder), one line a file or bundled name."""
     text = text.replace("\r\n", "\n").replace("\r", "\n")
     if "\n" in text.strip():
         return "scenario.yaml", text
@@ -354,7 +361,7 @@ def _new_folder(app: BendformHops) -> Path:
 
 def run_scenario(app: BendformHops, scenario: str, overrides: list[str]) -> Reply:
     folder = _new_folder(app)
-    name, text = _scenario_source(scenario, folder)
+    name, text = _scenario_source(scenario)
     out, reply = _solve(name, text, [str(o) for o in overrides], folder)
     if out is not None:
         _stage_values(stored.read_info(out), reply)

@@ -5,7 +5,7 @@
     bendform-hops --port 5001 --runs hops-runs    # keep every solve's HDF5 file in hops-runs/
 
 Each solve writes its run into a folder of its own under ``--runs`` (default: a temporary folder removed
-when the server stops). Ctrl-C stops the server. Exit codes: 0 stopped, 2 the address cannot be used.
+when the server stops). Ctrl-C (or SIGTERM) stops the server. Exit codes: 0 stopped, 2 the address cannot be used.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--port", type=int, default=5000, help="port (default 5000, Hops' usual; 0 picks a free one)")
     p.add_argument("--runs", metavar="DIR", help="folder the solves write their HDF5 files under (default: a "
                                                  "temporary folder, removed when the server stops)")
-    p.add_argument("--debug", action="store_true", help="log every request")
+    p.add_argument("--verbose", action="store_true", help="log every request")
     args = p.parse_args(argv)
     if not 0 <= args.port <= 65535:
         p.error("--port must be 0 to 65535")
@@ -48,11 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     import shutil
     import tempfile
 
-    logging.getLogger().handlers.clear()  # ghhops-server configures the root logger at DEBUG when imported
     from ghhops_server.logger import hlogger
 
+    # ghhops-server sets the root logger to DEBUG when imported: requests and errors only
     logging.basicConfig(format="%(levelname)s %(name)s: %(message)s", level=logging.INFO, force=True)
-    hlogger.setLevel(logging.DEBUG if args.debug else logging.WARNING)
+    hlogger.setLevel(logging.INFO if args.verbose else logging.WARNING)
 
     runs = args.runs or tempfile.mkdtemp(prefix="bendform-hops-")
     try:
@@ -71,6 +71,13 @@ def main(argv: list[str] | None = None) -> int:
     for n in names:
         print(f"  http://{host}:{port}/{n}", flush=True)
     print(f"runs written under {runs}{'' if args.runs else ' (removed on exit)'}; Ctrl-C stops", flush=True)
+    import signal
+
+    def stop(signum, frame):  # a service manager's SIGTERM stops the server as Ctrl-C does
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    app.warm()  # the first request from Grasshopper answers as fast as the next
     try:
         server.serve_forever()
     except KeyboardInterrupt:

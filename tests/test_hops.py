@@ -41,14 +41,14 @@ def item(value) -> dict:
     return {"type": TYPES[type(value)], "data": json.dumps(value)}
 
 
-def request(pointer: str, **inputs) -> str:
+def request(pointer: str, modelunits: str = "Meters", **inputs) -> str:
     """The body of Hops' POST /solve: a value or a list per input; None or [] leaves an input unconnected
     (Hops still sends its DataTree, with an empty InnerTree)."""
     values = []
     for name, v in inputs.items():
         items = [] if v is None else (v if isinstance(v, list) else [v])
         values.append({"ParamName": name, "InnerTree": {"{0}": [item(x) for x in items]} if items else {}})
-    return json.dumps({"absolutetolerance": 0.001, "angletolerance": 1.0, "modelunits": "Meters",
+    return json.dumps({"absolutetolerance": 0.001, "angletolerance": 1.0, "modelunits": modelunits,
                        "dataversion": 7, "algo": None, "pointer": pointer, "cachesolve": False,
                        "values": values, "warnings": [], "errors": []})
 
@@ -78,8 +78,8 @@ def app(tmp_path):
     return BendformHops(tmp_path / "runs")
 
 
-def solve(app, pointer, **inputs):
-    ok, text = app.solve("/solve", request(pointer, **inputs))
+def solve(app, pointer, modelunits="Meters", **inputs):
+    ok, text = app.solve("/solve", request(pointer, modelunits, **inputs))
     return ok, json.loads(text)
 
 
@@ -257,6 +257,10 @@ def test_read_history_scrubs_frames(app):
     assert decode(r, "Reactions")["{0}"] == []  # recorded frames store no reactions
     ok, last = solve(app, "ReadHistory", HDF5=h5, Stage="1", Frame=-1)
     assert np.abs(xyz(decode(last, "Curves")["{0}"][0]) - buckle["final/positions"]).max() <= 1e-12
+    assert "warnings" not in r
+    ok, r = solve(app, "ReadHistory", modelunits="Millimeters", HDF5=h5, Stage="buckle", Frame=1)
+    assert ok and r["warnings"] == ["the Rhino document's units are Millimeters; bendform reads and returns "
+                                    "metres (nothing is scaled)"]
     ok, r = solve(app, "ReadHistory", HDF5=h5, Stage="bukle", Frame=0)
     assert not ok and "did you mean 'buckle'" in r["errors"][0]
     ok, r = solve(app, "ReadHistory", HDF5=h5, Stage="buckle", Frame=F + 1)
@@ -350,3 +354,15 @@ def test_the_server_answers_hops_over_http(tmp_path):
         server.shutdown()
         server.server_close()
         thread.join(timeout=10)
+
+
+def test_the_command_refuses_a_port_in_use(capsys):
+    import socket
+
+    from hops.cli import main
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen(1)
+        assert main(["--port", str(s.getsockname()[1])]) == 2
+    assert "error: cannot listen on 127.0.0.1:" in capsys.readouterr().err
