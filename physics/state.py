@@ -360,3 +360,7 @@ class Report:
     warnings: list[str] = field(default_factory=list)
     """Sentences about a converged state the caller should see (e.g. a member strained beyond its
     material's elastic range; physics.solvers.common.trust_check)."""
+    stability: object = None
+    """physics.stability.Stability of the converged state (Newton with ``check_stability``): the verdict
+    ("stable", "mechanism", "unstable"), the lowest eigenvalues of the free Hessian, the first mode and
+    the mode in words; None when not checked."""

@@ -55,6 +55,9 @@ stages:
       - {action: join, nodes: all, within: 0.001, name: pins}
       - {action: pin, nodes: left}
       - {action: pin, nodes: right}
+    # a straight chain without tension has no stiffness across itself (a slack chain is a mechanism: its
+    # free Hessian has zero eigenvalues); it gets its stiffness from the tension of the next stage
+    accept: [mechanism]
 
   - name: hang
     description: Self-weight on, the right support moved 2 m in (span 10 m).

@@ -88,6 +88,9 @@ stages:
 
   - name: drop
     description: The ends meet (chord 0).
+    # both feet on one point: the drop can turn about that point in its plane without changing its energy
+    # (a zero eigenvalue, a mechanism); the closed form's shape is this very one, so it is accepted
+    accept: [mechanism]
     actions:
       - {action: move, nodes: strip.end, to: [0, 0, 0], increments: 2}
     expect:

@@ -93,6 +93,17 @@ class StageResult:
     None without bodies."""
     contact_force: np.ndarray | None = None
     """(n, 3) [N] contact force on each node in the final state (None when contact is off)."""
+    stability: str = ""
+    """Which equilibrium the final state is (physics.stability): "stable", "mechanism", "unstable"; "" when
+    the solver did not check (not Newton, or check_stability off)."""
+    lowest_eigenvalues: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """[N/m] the lowest eigenvalues of the final state's free Hessian (empty: stable with a margin)."""
+    stability_threshold: float = 0.0
+    """[N/m] eigenvalues within this of zero are neutral."""
+    stability_words: str = ""
+    """The first mode of a state that is not stable, in words."""
+    mode: np.ndarray | None = None
+    """(rows, 3) the first mode of a state that is not stable (node displacements, director turns)."""
 
     @property
     def passed(self) -> bool:
@@ -252,6 +263,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
     ctx = ctx0
     snapped, snap_reason = 0, ""
     unstable: list[int] = []  # increments whose equilibrium the solver found unstable
+    stab = None  # the stability of the last converged increment (physics.stability.Stability)
     resolved: dict = {}
     before = ctx0
     good = (ctx0.position, ctx0.director, 0)  # the last converged state: (positions, directors, increment)
@@ -280,7 +292,8 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         before = ctx
         if rep.converged:
             good = (state.position, state.director, j)
-            if getattr(rep, "stable", None) is False:
+            stab = getattr(rep, "stability", None)
+            if getattr(rep, "stable", None) is False and j < N:  # the final state's verdict is judged below
                 unstable.append(j)
         elif rep.diverged or not np.all(np.isfinite(state.position)):
             # never store a blown-up state as the stage's result: keep the last converged one
@@ -338,6 +351,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         contact_force=res.contact_force if ctx.model.contact is not None and ctx.model.contact.enabled else None)
     r.frames_axial_force, r.frames_bending_moment = _frame_forces(stage, ctx0, index, N, rec, ctx.model)
     r.failures = check_expectations(stage, ctx, r) if converged else []
+    verdict = _stability_verdict(r, stab if converged else None, stage.accept)
     if converged:
         r.warnings = _dedupe(warnings) + utilisation_warnings(r.max_utilisation, res.hinge_utilisation, ctx.model,
                                                              res.joint_utilisation)
@@ -345,11 +359,32 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
             r.warnings.append(_unstable_warning(unstable, N))
         if snapped:
             r.warnings.append(f"SNAPPED through: {snap_reason}")
+        if verdict:
+            r.warnings.append(verdict)
     if gap is not None and gap["gap"] < 0:
         r.warnings.append(clash_words(gap) + ("" if ctx.model.contact is not None and ctx.model.contact.enabled
                                               else " (contact is off for this scene)"))
     r.settings = resolved
     return r, replace(ctx, position=x, director=d)
+
+
+def _stability_verdict(r: StageResult, stab, accept: list[str]) -> str:
+    """Record the final state's stability on ``r``; a state that is not stable fails the stage unless the
+    stage accepts it (``accept: [mechanism]``). Returns the warning sentence of an accepted one ('')."""
+    if stab is None:
+        return ""
+    r.stability, r.lowest_eigenvalues = stab.verdict, np.asarray(stab.eigenvalues, float)
+    r.stability_threshold, r.stability_words, r.mode = float(stab.threshold), stab.words, stab.mode
+    if stab.verdict == "stable":
+        return ""
+    what = {"mechanism": "a MECHANISM (neutral: a zero eigenvalue)",
+            "unstable": f"UNSTABLE ({stab.negative} negative eigenvalue{'s' if stab.negative != 1 else ''})"}
+    text = (f"the final state is {what[stab.verdict]}: lowest eigenvalue of the free Hessian {stab.lowest:.3g} N/m "
+            f"(zero within {stab.threshold:.2g} N/m); {stab.words}")
+    if stab.verdict in accept:
+        return f"{text} (accepted by the stage: accept: [{stab.verdict}])"
+    r.failures.append(f"stability: {text}; if this is meant, say so with `accept: [{stab.verdict}]` on the stage")
+    return ""
 
 
 def _unstable_warning(increments: list[int], N: int) -> str:

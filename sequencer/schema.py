@@ -408,6 +408,9 @@ class Stage(Strict):
     solver: SolverOverride | None = None
     record_every: Annotated[int, Field(ge=0)] | None = None
     expect: list[Expectation] = []
+    accept: list[Literal["mechanism", "unstable"]] = []
+    """Final states the stage accepts although they are not stable (physics.stability): a mechanism or an
+    unstable equilibrium fails the stage otherwise."""
 
 
 class ObstacleSpec(Strict):

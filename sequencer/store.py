@@ -13,7 +13,10 @@ Layout::
     /stages/NN_<name>/      attrs: name, index, solver, converged, reason, iterations, residual, wall_s,
                             increments, passed, failures, complete (set last), warnings (the sentences the
                             console printed, one a line), settings (JSON: every option of the stage's solver
-                            settings as resolved, defaults included; read with read_stage_settings)
+                            settings as resolved, defaults included; read with read_stage_settings);
+                            stability ("stable", "mechanism", "unstable"), lowest_eigenvalues [N/m] of the
+                            free Hessian (empty when stable with a margin), stability_threshold [N/m] (the
+                            neutral band), stability_mode (the mode in words) for Newton stages
         frames/positions    (F,n,3) [m] chunked, gzip;  frames/iteration (F,);  frames/increment (F,)
         frames/axial_force  (F,m) [N], frames/bending_moment (F,h) [N m]: member forces of each frame
         history/residual    (iterations,);  history/kinetic_energy (explicit solvers);  history/increment_end
@@ -21,6 +24,8 @@ Layout::
         final/bending_moment (h,) [N m] (for framed rods the resultant of both axes),
         final/hinge_utilisation (h,) (normal stress |N|/A + |M|/W over strength; NaN without a strength),
         final/joint_moment (k,3), final/joint_utilisation (k,) at rigid frame joints (framed splices), if any,
+        final/mode (rows,3) the first eigenvector of a state that is not stable (node displacements, then a
+                            framed rod's director turns l theta in the first column), scaled to max 1
         final/clamp_moment (c,) [N m] (the bending moment at each clamp, supports/clamp_nodes order; stages
                             with clamps only)
         final/director (t,3), final/hinge_moment (h,3) [N m] (about the weak and strong axes, and the
@@ -390,6 +395,12 @@ class RunWriter:
             a["snap_reason"] = r.snap_reason
         a["warnings"] = "\n".join(getattr(r, "warnings", ()) or ())
         a["settings"] = json.dumps(getattr(r, "settings", {}) or {}, sort_keys=True)
+        if getattr(r, "stability", ""):  # which equilibrium (physics.stability): verdict, lowest eigenvalues [N/m]
+            a["stability"] = r.stability
+            a["lowest_eigenvalues"] = np.asarray(r.lowest_eigenvalues, float)
+            a["stability_threshold"] = float(r.stability_threshold)
+            if r.stability_words:
+                a["stability_mode"] = r.stability_words
         c = getattr(r, "clearance", None)
         if c is not None:  # the smallest gap between bodies [m] (inf: nothing near) and where, as JSON
             a["min_clearance"] = float(c["gap"])
@@ -418,6 +429,8 @@ class RunWriter:
         if getattr(r, "joint_moment", None) is not None:  # rigid frame joints (splices of framed rods)
             _ds(fi, "joint_moment", r.joint_moment)
             _ds(fi, "joint_utilisation", r.joint_utilisation)
+        if getattr(r, "mode", None) is not None:  # the first mode of a state that is not stable (rows, 3)
+            _ds(fi, "mode", r.mode)
         if getattr(r, "final_director", None) is not None:  # rods with a material frame
             _ds(fi, "director", r.final_director)
             _ds(fi, "hinge_moment", r.hinge_moment)

@@ -227,6 +227,7 @@ def test_join_within_finds_coincident_nodes(tmp_path):
     r = go(tmp_path, """
     stages:
       - name: build
+        accept: [mechanism]  # two straight rods pinned at the ends and to each other: the middle pin moves freely
         actions:
           - {action: pin, nodes: [strip.start, b.end]}
           - {action: join, nodes: all, within: 1.0e-6}

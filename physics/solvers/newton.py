@@ -30,6 +30,7 @@ import scipy.sparse as sp
 
 from ..linalg import factor_pd
 from ..model import Model
+from ..stability import check as stability_of
 from ..state import Loads, Report, State, Supports
 from ..system import System
 from .common import (Clock, NewtonSettings, final_state, harmonic_spread, initial_position, prepare, strain_guard,
@@ -442,6 +443,13 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
                 break
     f, scale = system.forces(x)
     final_res = prob.residual(f, scale) if converged else res
+    verdict = None
+    if converged and settings.check_stability:
+        # which equilibrium: the spectrum of the free Hessian (physics.stability; one factorisation when
+        # the state is stable with a margin, an eigen-solve only when it is not)
+        rf = float(np.abs(f.reshape(-1)[prob.free_flat]).max()) if prob.free_count else 0.0
+        verdict = stability_of(system, prob, x, rf, settings.linear_solver)
+        stable = {"stable": True, "unstable": False}.get(verdict.verdict)
     warnings: list[str] = []
     if converged:
         # the final state itself, whatever path led to it: never a non-finite or absurdly strained one
@@ -456,7 +464,10 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
                   f"in {increments} increment{'s' if increments != 1 else ''}"
                   + (f" ({cutbacks} cut-backs)" if cutbacks else "")
                   + (f" ({softs} with axial-stiffness continuation)" if softs else ""))
-        if stable is False:
+        if verdict is not None and verdict.verdict != "stable":
+            reason += (f"; {verdict.verdict.upper()}: lowest eigenvalue of the free Hessian "
+                       f"{verdict.lowest:.3g} N/m (zero within {verdict.threshold:.2g}): {verdict.words}")
+        elif stable is False:
             reason += ("; UNSTABLE equilibrium: the Hessian has negative eigenvalues (a straight compressed "
                        "member? give an imperfection to set the buckling direction)")
     if settings.observer is not None:
@@ -464,5 +475,5 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     report = Report(solver="newton", converged=converged, reason=reason, iterations=iterations,
                     residual=final_res, wall_s=clock.elapsed, history={"residual": np.asarray(hist)},
                     diverged=reason.startswith("diverged"), increments=increments, stable=stable,
-                    warnings=warnings)
+                    warnings=warnings, stability=verdict)
     return final_state(model, x), report

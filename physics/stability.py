@@ -1,0 +1,282 @@
+"""Which equilibrium: the stability of a converged state from the spectrum of its Hessian.
+
+An equilibrium is stable when the Hessian H of the total potential energy on
+the free degrees of freedom (supports eliminated; a framed rod's director
+turns ``l theta`` included, so every entry is in N/m) is positive definite,
+neutral when it has a zero eigenvalue (a mechanism: the structure moves
+without changing its energy, to second order) and unstable when it has a
+negative one (a saddle: the structure leaves it).
+
+"Zero" is measured against the matrix's own scale and the accuracy of the
+equilibrium (``threshold``): an eigenvalue ``|lambda| <= tau`` is neutral,
+with
+
+    tau = max(NEUTRAL_RTOL * max(diag H), NEUTRAL_FORCE * r / span)
+
+The first term is far above the round-off of a factorisation (about
+1e-16 max(diag H)) and far below the softest stiffness of a real structure
+that the bundled scenarios have (a 5 m steel strip of 100 segments bending
+about its weak axis: about 3e-11 max(diag H), because the axial stiffness
+E A / l of a segment dominates the diagonal). The second is the error a
+residual force ``r`` [N] leaves in the curvature of a rigid rotation of a
+part of size ``span``: a free rotation of a loaded structure that is only
+nearly in equilibrium has ``v^T H v = -f . a`` (``a`` the rotation's
+centripetal term), about ``r / span``.
+
+Cost: the test ``H - tau I`` positive definite is one factorisation (the
+solvers' ``factor_pd``), which decides "stable" with its margin. Only when
+it fails are the lowest eigenvalues computed: shift-invert Lanczos
+(``scipy.sparse.linalg.eigsh``) about a shift below the whole spectrum,
+found by factorising ``H + s I`` for growing ``s`` (one to a few more
+factorisations), whose factor then serves every Lanczos step; the count of
+negative eigenvalues (the inertia, Sylvester's law) comes from the diagonal
+of a symmetric-mode LU of ``H + tau I``.
+
+The mode is described in words (``describe_mode``): which rods move, and
+whether the motion is rigid (a translation or a rotation of a part, and if
+a rotation, whether about the line through its pins) or a deformation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import LinearOperator, eigsh, splu
+
+from .linalg import factor_pd
+
+NEUTRAL_RTOL = 1e-13
+"""Eigenvalues within this fraction of the Hessian's largest diagonal entry of zero are neutral (see the
+module docstring for why not larger)."""
+NEUTRAL_FORCE = 10.0
+"""... or within this many times the residual force over the structure's size [N/m]."""
+MODES = 4
+"""How many of the lowest eigenvalues an analysis computes."""
+
+VERDICTS = ("stable", "mechanism", "unstable")
+
+
+@dataclass
+class Stability:
+    """The verdict on one equilibrium.
+
+    verdict: "stable", "mechanism" (a zero eigenvalue: neutral) or "unstable" (a negative one).
+    eigenvalues: the lowest eigenvalues found [N/m], ascending (empty when the margin test alone
+        showed the state stable: no eigen-solve was needed).
+    mode: (rows, 3) coordinates-shaped first mode (node displacements, director turns ``l theta`` in the
+        first column of director rows), scaled to max 1; None when stable by the margin test.
+    threshold: tau [N/m], the neutral band.
+    negative: how many eigenvalues lie below -tau (the inertia), -1 when not counted.
+    words: the mode described (rods, rigid motion or twist, what to do); "" when stable.
+    """
+
+    verdict: str
+    eigenvalues: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    mode: np.ndarray | None = None
+    threshold: float = 0.0
+    negative: int = 0
+    words: str = ""
+    solves: int = 0
+    """Factorisations spent (the margin test included)."""
+
+    @property
+    def lowest(self) -> float:
+        return float(self.eigenvalues[0]) if self.eigenvalues.size else float("nan")
+
+
+def threshold(H: sp.spmatrix, residual_force: float = 0.0, span: float = 1.0) -> float:
+    """tau [N/m]: eigenvalues with |lambda| <= tau count as zero (see the module docstring)."""
+    d = np.abs(H.diagonal())
+    scale = float(d.max()) if d.size else 0.0
+    return max(NEUTRAL_RTOL * scale, NEUTRAL_FORCE * max(residual_force, 0.0) / max(span, 1e-300), 1e-300)
+
+
+def inertia(H: sp.spmatrix, shift: float = 0.0) -> int:
+    """The number of negative eigenvalues of H + shift I (symmetric-mode SuperLU, diagonal pivots: by
+    Sylvester's law the signs of U's diagonal); -1 when the factorisation broke down."""
+    n = H.shape[0]
+    if n == 0:
+        return 0
+    A = sp.csc_matrix(H + shift * sp.identity(n, format="csc"))
+    try:
+        lu = splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    except RuntimeError:
+        return -1
+    d = lu.U.diagonal()
+    if not np.all(np.isfinite(d)) or np.any(d == 0):
+        return -1
+    # a symmetric-mode LU that had to pivot off the diagonal would break the count: SuperLU keeps
+    # the row permutation equal to the column permutation when it did not
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return -1
+    return int(np.sum(d < 0))
+
+
+def lowest_eigenpairs(H: sp.spmatrix, k: int = MODES, start_shift: float = 1.0, backend: str = "auto",
+                      ) -> tuple[np.ndarray, np.ndarray, int]:
+    """(values (k,), vectors (n, k), factorisations): the k lowest eigenpairs of the symmetric H.
+
+    Shift-invert Lanczos about a shift ``-s`` below the spectrum (``H + s I`` positive definite, s grown
+    x10 from ``start_shift``), so the eigenvalues nearest the shift are the lowest ones.
+    """
+    n = H.shape[0]
+    k = max(1, min(k, n))
+    if n <= 60:  # small: dense
+        w, V = np.linalg.eigh(H.toarray() if sp.issparse(H) else np.asarray(H))
+        return w[:k], V[:, :k], 0
+    d = np.abs(H.diagonal())
+    s = max(start_shift, 1e-300)
+    I = sp.identity(n, format="csc")
+    solve, tries = None, 0
+    top = 2.0 * float(d.max()) * 10 + 1.0  # |lambda| <= max row sum; a safe cap for the search
+    while solve is None and s <= top * 1e3:
+        solve = factor_pd(H + s * I, backend)
+        tries += 1
+        if solve is None:
+            s *= 10.0
+    if solve is None or k >= n - 1:
+        w, V = np.linalg.eigh(H.toarray())
+        return w[:k], V[:, :k], tries
+    op = LinearOperator((n, n), matvec=lambda b: solve(np.asarray(b, float).reshape(-1)), dtype=float)
+    v0 = 1.0 + 0.01 * np.cos(np.arange(n))  # deterministic start
+    w, V = eigsh(sp.csc_matrix(H), k=k, sigma=-s, which="LM", OPinv=op, v0=v0, tol=1e-10,
+                 maxiter=max(1000, 20 * n))
+    order = np.argsort(w)
+    return w[order], V[:, order], tries
+
+
+def analyse(H: sp.spmatrix, residual_force: float = 0.0, span: float = 1.0, backend: str = "auto",
+            k: int = MODES, count: bool = True) -> tuple[str, np.ndarray, np.ndarray | None, float, int, int]:
+    """(verdict, eigenvalues, first mode on the free dofs or None, tau, negative count, factorisations)."""
+    n = H.shape[0]
+    if n == 0:
+        return "stable", np.zeros(0), None, 0.0, 0, 0
+    tau = threshold(H, residual_force, span)
+    I = sp.identity(n, format="csc")
+    if factor_pd(H - tau * I, backend) is not None:
+        return "stable", np.zeros(0), None, tau, 0, 1
+    w, V, tries = lowest_eigenpairs(H, k, start_shift=10.0 * tau, backend=backend)
+    negative = inertia(H, tau) if count else -1
+    if negative < 0:  # the LU could not count: the eigenvalues found are the best knowledge
+        negative = int(np.sum(w < -tau))
+    verdict = "unstable" if (w[0] < -tau or negative > 0) else ("mechanism" if w[0] <= tau else "stable")
+    return verdict, w, V[:, 0], tau, negative, 1 + tries + (1 if count else 0)
+
+
+# ------------------------------------------------------------------ words
+def _rod_of_nodes(model) -> np.ndarray:
+    """(n,) rod index of each node (-1 for nodes on no rod)."""
+    out = np.full(model.node_count, -1, np.int64)
+    for r, nodes in enumerate(model.rod_node_list):  # build-time loop over rods, not nodes
+        out[np.asarray(nodes, np.int64)] = r
+    return out
+
+
+def _rigid_fit(x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Least-squares rigid motion u ~ a + w x (x - c): (a, w, c, relative misfit)."""
+    c = x.mean(axis=0)
+    r = x - c
+    m = r.shape[0]
+    # u_i = a + w x r_i = a - [r_i]x w
+    A = np.zeros((3 * m, 6))
+    A[:, :3] = np.tile(np.eye(3), (m, 1))
+    Rx = np.zeros((m, 3, 3))
+    Rx[:, 0, 1], Rx[:, 0, 2] = r[:, 2], -r[:, 1]
+    Rx[:, 1, 0], Rx[:, 1, 2] = -r[:, 2], r[:, 0]
+    Rx[:, 2, 0], Rx[:, 2, 1] = r[:, 1], -r[:, 0]
+    A[:, 3:] = Rx.reshape(3 * m, 3)
+    sol, *_ = np.linalg.lstsq(A, u.reshape(-1), rcond=None)
+    fit = A @ sol
+    size = float(np.linalg.norm(u)) or 1.0
+    return sol[:3], sol[3:], c, float(np.linalg.norm(fit - u.reshape(-1))) / size
+
+
+def mode_rows(mode_free: np.ndarray, free_flat: np.ndarray, rows: int) -> np.ndarray:
+    """The mode on the free dofs as a (rows, 3) coordinates-shaped array, scaled to max |.| = 1."""
+    full = np.zeros(free_flat.size)
+    full[free_flat] = mode_free
+    big = float(np.abs(full).max())
+    if big > 0:
+        full /= big
+        # a deterministic sign: the largest entry positive
+        if full[int(np.argmax(np.abs(full)))] < 0:
+            full = -full
+    return full.reshape(rows, 3)
+
+
+def describe_mode(model, x: np.ndarray, mode: np.ndarray, fixed: np.ndarray, verdict: str) -> str:
+    """The mode (rows, 3) at coordinates x in words: which rods move, rigid or not, and what to do."""
+    n = model.node_count
+    u = mode[:n]
+    turn = mode[n:, 0] if mode.shape[0] > n else np.zeros(0)
+    node_rod = _rod_of_nodes(model)
+    share = np.bincount(node_rod[node_rod >= 0], weights=np.sum(u[node_rod >= 0] ** 2, axis=1),
+                        minlength=model.rod_count)
+    if turn.size:
+        share += np.bincount(model.edge_rod, weights=turn ** 2, minlength=model.rod_count)
+    total = float(share.sum()) or 1.0
+    order = np.argsort(-share)
+    moving = [int(r) for r in order if share[r] >= 0.1 * share[order[0]]] if model.rod_count else []
+    names = [model.rod_names[r] for r in moving[:4]]
+    who = (("rod " + names[0]) if len(names) == 1 else ("rods " + ", ".join(names))) if names else "the structure"
+    if len(moving) > 4:
+        who += f" and {len(moving) - 4} more"
+    s = "" if len(moving) > 1 else "s"
+    xn = np.asarray(x)[:n]
+    nodes = np.flatnonzero(np.isin(node_rod, moving)) if moving else np.arange(n)
+    node_part = float(np.sum(u[nodes] ** 2))
+    twist_part = float(np.sum(turn[np.isin(model.edge_rod, moving)] ** 2)) if turn.size else 0.0
+    span = float(np.ptp(xn[nodes], axis=0).max()) if nodes.size else 1.0
+    if node_part <= 1e-6 * (node_part + twist_part):
+        return (f"{who} twist{s} in place (the frame turns, the axis does not move): hold the twist "
+                f"at a support (`twist: fixed`) or clamp")
+    a, w, c, misfit = _rigid_fit(xn[nodes], u[nodes])
+    if misfit < 1e-3:
+        wn = float(np.linalg.norm(w))
+        if wn * span <= 1e-3 * float(np.linalg.norm(a)):
+            d = a / (np.linalg.norm(a) or 1.0)
+            return (f"{who} translate{s} rigidly along ({d[0]:.3g}, {d[1]:.3g}, {d[2]:.3g}) "
+                    f"(a rigid-body translation): support it along that direction")
+        axis = w / wn
+        # the point of the axis: u = a + w x r is zero on the axis where a is normal to w
+        p = c + np.cross(w, a) / wn ** 2
+        pinned = np.flatnonzero(fixed[:n][nodes].all(axis=1))
+        near = []
+        if pinned.size:
+            r = xn[nodes][pinned] - p
+            dist = np.linalg.norm(r - (r @ axis)[:, None] * axis, axis=1)
+            near = pinned[dist <= 1e-3 * max(span, 1e-300)]
+        ax = f"({axis[0]:.3g}, {axis[1]:.3g}, {axis[2]:.3g})"
+        if len(near) >= 2 and float(np.ptp(xn[nodes][near], axis=0).max()) <= 1e-6 * span:
+            return (f"{who} turn{s} rigidly about its pins, which coincide (axis {ax}): support it at a "
+                    f"second point or clamp")
+        if len(near) >= 2:
+            return (f"{who} turn{s} freely about the line through its pins (axis {ax}): hold the twist "
+                    f"at a support (`twist: fixed`) or brace it")
+        if len(near) == 1:
+            return (f"{who} turn{s} rigidly about its single pin (axis {ax}): support it at a second "
+                    f"point or clamp")
+        return (f"{who} turn{s} rigidly about an axis {ax} through ({p[0]:.3g}, {p[1]:.3g}, {p[2]:.3g}) "
+                f"(a rigid-body rotation): support or brace it")
+    shape = f"deform{s} and twist{s}" if twist_part > 0.05 * (node_part + twist_part) else f"deform{s}"
+    return (f"{who} {shape} ({100 * float(share[moving].sum()) / total:.0f} % of the mode)"
+            + (": a buckling mode; give an imperfection to set the direction, or brace it"
+               if verdict == "unstable" else ": brace it or add a support"))
+
+
+def check(system, prob, x: np.ndarray, residual_force: float = 0.0, backend: str = "auto",
+          count: bool = True, k: int = MODES) -> Stability:
+    """The stability of coordinates x (an equilibrium of ``system`` on ``prob``'s free dofs)."""
+    model = system.model
+    H = system.hessian(x, prob.dof_index)
+    n = model.node_count
+    xn = np.asarray(x).reshape(-1, 3)[:n]
+    span = float(np.ptp(xn, axis=0).max()) or 1.0
+    verdict, w, v, tau, negative, solves = analyse(H, residual_force, span, backend, k, count)
+    if v is None:
+        return Stability(verdict, w, None, tau, negative, "", solves)
+    mode = mode_rows(v, prob.free_flat, system.rows)
+    words = describe_mode(model, x, mode, prob.fixed, verdict) if verdict != "stable" else ""
+    return Stability(verdict, np.asarray(w, float), mode, tau, negative, words, solves)

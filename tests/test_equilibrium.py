@@ -1,0 +1,185 @@
+"""Which equilibrium: the stability of converged states from the spectrum of the free Hessian.
+
+physics.stability classifies every converged Newton state as stable, a
+mechanism (a zero eigenvalue within the neutral band ``tau``) or unstable (a
+negative eigenvalue below ``-tau``), describes the first mode in words, and
+the runner fails a stage whose final state is not stable unless the stage
+says ``accept: [mechanism]`` (or ``unstable``).
+"""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from physics import stability
+from sequencer.cli import run_scenario_main
+from sequencer.load import load_scenario
+from sequencer.runner import run
+
+STEEL = "name: equilibrium\nmaterials:\n  steel: {E: 2.1e11, G: 8.1e10, density: 7850}\n"
+
+
+def strip_scenario(pin: str, extra_stage: str = "") -> str:
+    """A steel strip on edge (50 x 4 mm, L = 1 m, EI2/EI1 = 156) pinned at both ends, pushed to chord 0.7 L."""
+    return STEEL + f"""
+sections:
+  strip: {{type: rectangle, b: 0.05, t: 0.004}}
+geometry:
+  rods:
+    - name: blade
+      material: steel
+      section: strip
+      line: {{start: [0, 0, 0], end: [1, 0, 0]}}
+      normal: [0, 1, 0]
+      segments: 40
+      rest: straight
+solver: {{method: newton, tol: 1.0e-9}}
+recording: {{record_every: 0}}
+stages:
+  - name: push
+    actions:
+      - {{action: pin, nodes: [blade.start, blade.end]{pin}}}
+      - {{action: imperfection, nodes: blade, direction: [0, 0, 1], amplitude: 0.01}}
+      - {{action: move, nodes: blade.end, by: [-0.3, 0, 0], increments: 4}}
+{extra_stage}"""
+
+
+def rod_scenario(stages: str, segments: int = 20, options: str = "") -> str:
+    """A round steel rod (d = 10 mm, L = 1 m, no material frame) along x, in the plane x-z."""
+    return STEEL + f"""
+sections:
+  round: {{type: circle, d: 0.01}}
+geometry:
+  rods:
+    - name: rod
+      material: steel
+      section: round
+      line: {{start: [0, 0, 0], end: [1, 0, 0]}}
+      segments: {segments}
+      rest: straight
+solver: {{method: newton, tol: 1.0e-10{options}}}
+recording: {{record_every: 0}}
+stages:
+{stages}"""
+
+
+def run_text(tmp_path, text: str, name: str = "s"):
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(text)
+    return run(load_scenario(path), tmp_path / f"{name}.h5")
+
+
+def test_neutral_band_is_relative_to_the_matrix_and_the_residual():
+    H = sp.diags([1e9, 2.0, 1.0])
+    assert stability.threshold(H) == pytest.approx(stability.NEUTRAL_RTOL * 1e9)
+    assert stability.threshold(H, residual_force=1e-3, span=2.0) == pytest.approx(
+        max(stability.NEUTRAL_RTOL * 1e9, stability.NEUTRAL_FORCE * 1e-3 / 2.0))
+
+
+@pytest.mark.parametrize("factor, verdict", [(5.0, "stable"), (0.1, "mechanism"), (-0.1, "mechanism"),
+                                             (-5.0, "unstable")])
+def test_verdict_against_the_neutral_band(factor, verdict):
+    # a lowest eigenvalue of factor * tau, the others from 1 to 1e9; |lambda| <= tau is neutral
+    n = 80
+    Q, _ = np.linalg.qr(np.random.default_rng(0).standard_normal((n, n)))
+
+    def matrix(lowest):
+        A = (Q * np.concatenate([[lowest], np.linspace(1.0, 1e9, n - 1)])) @ Q.T
+        return sp.csc_matrix((A + A.T) / 2)
+
+    tau = stability.threshold(matrix(0.0))
+    assert tau == pytest.approx(stability.NEUTRAL_RTOL * np.abs(matrix(0.0).diagonal()).max())
+    lowest = factor * tau
+    got, eig, v, tau_got, negative, _ = stability.analyse(matrix(lowest))
+    assert tau_got == pytest.approx(tau, rel=1e-9)
+    assert got == verdict
+    if verdict != "stable":
+        assert eig[0] == pytest.approx(lowest, rel=1e-2)
+        assert abs(abs(float(v @ Q[:, 0])) - 1.0) < 1e-6
+        assert negative == (1 if verdict == "unstable" else 0)
+
+
+def test_pinned_strip_on_edge_without_forks_is_a_mechanism_naming_the_mode(tmp_path, capsys):
+    path = tmp_path / "arch.yaml"
+    path.write_text(strip_scenario(""))
+    assert run_scenario_main([str(path), "-o", str(tmp_path / "arch.h5"), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "MECHANISM" in err and "rod blade turns freely about the line through its pins" in err
+    assert "twist: fixed" in err and "accept: [mechanism]" in err
+    with h5py.File(tmp_path / "arch.h5") as f:
+        g = f["stages/00_push"]
+        assert g.attrs["stability"] == "mechanism" and not g.attrs["passed"]
+        lam = g.attrs["lowest_eigenvalues"]
+        assert abs(lam[0]) <= g.attrs["stability_threshold"] < lam[1]
+        mode = g["final/mode"][()]
+        x = g["final/positions"][()]
+    n = x.shape[0]
+    # the mode is the rigid turn about the chord (the x axis through the pins): u = w x r
+    u = mode[:n]
+    assert np.abs(u[:, 0]).max() < 1e-6 * np.abs(u).max()
+    w = np.cross(np.array([1.0, 0, 0]), x)
+    assert np.abs(u - w * (np.vdot(u, w) / np.vdot(w, w))).max() < 1e-6 * np.abs(u).max()
+
+
+def test_the_same_strip_with_forks_is_stable(tmp_path):
+    res = run_text(tmp_path, strip_scenario(", twist: fixed"))
+    (r,) = res.stages
+    assert res.ok and r.stability == "stable" and r.passed
+    assert r.lowest_eigenvalues.size == 0 or r.lowest_eigenvalues[0] > r.stability_threshold
+
+
+def test_an_accepted_mechanism_passes_with_a_warning(tmp_path):
+    res = run_text(tmp_path, strip_scenario("").replace("  - name: push\n", "  - name: push\n    accept: [mechanism]\n"))
+    (r,) = res.stages
+    assert res.ok and r.stability == "mechanism"
+    assert any("MECHANISM" in w and "accepted" in w for w in r.warnings)
+
+
+def test_a_free_rod_under_gravity_is_refused_before_solving(tmp_path, capsys):
+    path = tmp_path / "free.yaml"
+    path.write_text(rod_scenario("  - name: fall\n    actions:\n      - {action: self_weight}\n"))
+    assert run_scenario_main([str(path), "-o", str(tmp_path / "free.h5"), "--quiet"]) == 2
+    assert "free" in capsys.readouterr().err.lower()
+    assert not (tmp_path / "free.h5").exists()
+
+
+def test_a_rod_held_by_one_pin_is_a_rigid_rotation(tmp_path):
+    res = run_text(tmp_path, rod_scenario("  - name: hold\n    actions:\n      - {action: pin, nodes: rod.start}\n"))
+    (r,) = res.stages
+    assert not res.ok and r.stability == "mechanism"
+    assert "rod rod turns rigidly about its single pin" in r.failures[0]
+    # the planar scene keeps y: one rotation in the plane x-z, the zero eigenvalue is simple
+    assert r.lowest_eigenvalues[1] > r.stability_threshold
+
+
+def test_a_straight_column_past_euler_held_straight_is_unstable(tmp_path):
+    # pinned-pinned, P = 1.2 P_E axially, no imperfection, no escape along the negative mode
+    EI = 2.1e11 * np.pi * 0.01 ** 4 / 64
+    P = 1.2 * np.pi ** 2 * EI
+    stages = f"""  - name: support
+    actions:
+      - {{action: pin, nodes: rod.start}}
+      - {{action: pin, nodes: rod.end, axes: yz}}
+  - name: push
+    actions:
+      - {{action: load, nodes: rod.end, force: [{-P}, 0, 0]}}
+"""
+    res = run_text(tmp_path, rod_scenario(stages, options=", options: {max_escapes: 0}"))
+    first, push = res.stages
+    assert first.passed and first.stability == "stable"
+    assert push.converged and push.stability == "unstable" and not res.ok
+    assert np.abs(push.final_positions[:, 2]).max() < 1e-9  # held straight
+    # one negative eigenvalue: the first Euler mode; lambda_1 about -(P - P_E) (pi / L)^2 / (segments) per dof
+    assert push.lowest_eigenvalues[0] < -push.stability_threshold < push.lowest_eigenvalues[1]
+    assert "UNSTABLE (1 negative eigenvalue)" in push.failures[0]
+    assert "rod rod deforms" in push.failures[0]
+
+
+def test_an_unloaded_pinned_rod_is_not_unstable(tmp_path):
+    res = run_text(tmp_path, rod_scenario("  - name: pin\n    actions:\n"
+                                          "      - {action: pin, nodes: [rod.start, rod.end]}\n"))
+    (r,) = res.stages
+    assert res.ok and r.stability == "stable"
