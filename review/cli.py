@@ -63,7 +63,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--animate", nargs=2, metavar=("STAGE", "OUT.gif"),
                    help="animate a stage's distinct frames as a GIF, one colour scale ending at the stage's "
                         "peak (a bare file name goes next to RUN)")
+    p.add_argument("--cut-files", metavar="FOLDER",
+                   help="write the fabrication output into FOLDER: parts.dxf, parts.3dm and parts.csv, every strip "
+                        "part's flat outline developed from its rest shape (rest length by width), its bolt holes, "
+                        "spliced ends and label, one layer (one sheet row) per strip; the parts list gives id, "
+                        "strip, length, outline area, mass and hole positions, and the number of geometrically "
+                        "distinct parts (needs ezdxf and rhino3dm: pip install 'bendform[fabrication]')")
+    p.add_argument("--hole-diameter", type=float, default=None, metavar="D",
+                   help="drill diameter of the bolt holes in the cut files [m] (default 0.01)")
     args = p.parse_args(argv)
+    if args.hole_diameter is not None and (args.cut_files is None or not args.hole_diameter > 0):
+        p.error("--hole-diameter takes a diameter > 0 [m] and goes with --cut-files")
     if args.export is not None:
         fmt = args.export[0]
         if fmt not in EXPORT_FORMATS or len(args.export) > 2 or (fmt == "3dm") != (len(args.export) == 2):
@@ -131,6 +141,10 @@ def _review(args, path: Path) -> int:
         print(f"  frames stored: {d['frames/positions'].shape[0]}; max displacement "
               f"{s.attrs['max_displacement']:.4g} m; max utilisation {tables.util_text(s.attrs['max_utilisation'])}")
 
+    if args.cut_files is not None:
+        code = _cut_files(path, Path(args.cut_files), args.hole_diameter)
+        if code != EXIT_OK:
+            return code
     if args.plot is None and args.export is None and args.xdmf is None and args.html is None \
             and args.animate is None:
         return EXIT_OK
@@ -196,6 +210,36 @@ def _review(args, path: Path) -> int:
 
 
 EXPORT_FORMATS = ("csv", "json", "3dm")
+
+
+def _cut_files(path: Path, folder: Path, hole_diameter: float | None) -> int:
+    """--cut-files: the parts' DXF, .3dm and CSV in ``folder``, and what they hold."""
+    from . import fabrication as fab
+
+    missing = [m for m in ("ezdxf", "rhino3dm") if not _importable(m)]
+    if missing:
+        print(f"error: --cut-files needs {' and '.join(missing)}: pip install 'bendform[fabrication]'",
+              file=sys.stderr)
+        return EXIT_INVALID
+    try:
+        parts = fab.parts(path, fab.HOLE_DIAMETER if hole_diameter is None else hole_diameter)
+    except fab.FabricationError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    s = fab.summary(parts)
+    for f in fab.write_cut_files(parts, folder).values():
+        print(f"wrote {f} ({f.stat().st_size / 1e3:.0f} kB)")
+    holes = sum(p.holes.shape[0] for p in parts)
+    print(f"cut files: {s.parts} parts in {s.strips} strips, {holes} holes; {s.distinct_outlines} distinct "
+          f"outlines, {s.distinct_parts} distinct parts (outline and holes, to {fab.DISTINCT_TOL:g} m); "
+          f"{s.length:.4g} m of strip, {s.area:.4g} m2, {s.mass:.4g} kg")
+    return EXIT_OK
+
+
+def _importable(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
 
 
 def beside(run: Path, out: str) -> Path:
