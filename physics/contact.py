@@ -982,7 +982,7 @@ class Contact:
         ends = _Frame(b, X, self.n, self.edge_rest_length, jacobian=False).ends
         r = b.segment_radius
         reach = 2 * self.r_max if search is None else search
-        out = {"gap": np.inf, "where": None}
+        out = {"gap": np.inf, "where": None, "contacts": []}
         cand = self._candidates(ends, r + reach)
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]
@@ -995,7 +995,8 @@ class Contact:
                 names = self.model.rod_names
                 out = {"gap": float(gap[k]), "rods": (names[b.segment_rod[i[k]]], names[b.segment_rod[j[k]]]),
                        "nodes": (b.segment_nodes[i[k]].tolist(), b.segment_nodes[j[k]].tolist()),
-                       "point": point.tolist(), "pairs_below_zero": int((gap < 0).sum())}
+                       "point": point.tolist(), "pairs_below_zero": int((gap < 0).sum()), "contacts": []}
+        out["contacts"] = self._touching(ends) if self.settings.enabled else []
         if self.obstacles:
             p = ends[b.vertex_segment, b.vertex_end]
             rv = r[b.vertex_segment]
@@ -1006,8 +1007,22 @@ class Contact:
                     seg = b.vertex_segment[k]
                     out = {"gap": float(g[k]), "rods": (self.model.rod_names[b.segment_rod[seg]], ob.name),
                            "nodes": ([int(b.segment_nodes[seg, b.vertex_end[k]])], []), "point": p[k].tolist(),
-                           "pairs_below_zero": int((g < 0).sum())}
+                           "pairs_below_zero": int((g < 0).sum()), "contacts": out["contacts"]}
         return out
+
+    def _touching(self, ends: np.ndarray) -> list:
+        """[[body, body or obstacle, pairs], ...]: which bodies touch (a gap within the activation distance)."""
+        pr = self._pairs_at(ends)
+        names = self.model.rod_names
+        rods = self.bodies.segment_rod
+        out: dict = {}
+        for a, b_ in zip(rods[pr.seg[:, 0]], rods[pr.seg[:, 1]]):
+            key = (names[min(a, b_)], names[max(a, b_)])
+            out[key] = out.get(key, 0) + 1
+        for v, k in zip(pr.vert, pr.obst):
+            key = (names[rods[self.bodies.vertex_segment[v]]], self.obstacles[k].name)
+            out[key] = out.get(key, 0) + 1
+        return [[a, b_, n] for (a, b_), n in sorted(out.items())]
 
 
 def _accd(gap_at, lp: np.ndarray, keep: float, count: int, iterations: int = 50) -> float:

@@ -259,8 +259,11 @@ def _run_and_report(args, loaded, out: Path, golden_file: Path | None) -> int:
         elif ev.kind == "stage_end":
             r = ev.result
             state = "converged" if r.converged else "FAILED"
+            touching = (getattr(r, "clearance", None) or {}).get("contacts") or []
+            contact = ("; in contact: " + ", ".join(f"{a}/{b}" for a, b, _ in touching[:4])
+                       + (f" and {len(touching) - 4} more" if len(touching) > 4 else "")) if touching else ""
             print(f"[{ev.index + 1}/{ev.stage_count}] {ev.name}: {state}, {r.iterations} iterations, "
-                  f"residual {r.residual:.2e}, {r.wall_s:.2f} s" + (" " * 10 if tty else ""), flush=True)
+                  f"residual {r.residual:.2e}, {r.wall_s:.2f} s{contact}" + (" " * 10 if tty else ""), flush=True)
 
     def warn(ev) -> None:
         if ev.kind == "stage_end":  # warnings are printed even with --quiet
