@@ -20,6 +20,7 @@ warning, nothing is scaled.
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import tempfile
@@ -149,7 +150,7 @@ class BendformHops(base.HopsBase):
         super().__init__(None)
         self.runs = Path(runs)
         for c in COMPONENTS:
-            handler = (lambda f: lambda *a: f(self, *a))(c.handler)
+            handler = functools.partial(c.handler, self)
             comp = HopsComponent(uri=f"/{c.name}", name=c.name, nickname=c.nickname, desc=c.description,
                                  cat="bendform", subcat="bendform", icon=None,
                                  inputs=[i.param() for i in c.inputs], outputs=[o.param() for o in c.outputs],
@@ -223,7 +224,7 @@ class BendformHops(base.HopsBase):
         for item in data["values"]:
             name = str(item["ParamName"])
             given[name.split(":")[-1] if name.startswith("RH_IN:") else name] = item
-        known = {p.name for p in comp.inputs}
+        known = [p.name for p in comp.inputs]
         missing, unknown = [n for n in known if n not in given], [n for n in given if n not in known]
         if missing or unknown:
             # "Bad inputs" first: Hops then asks for the component's inputs again (they may have changed)
@@ -359,7 +360,13 @@ def _new_folder(app: BendformHops) -> Path:
     return Path(tempfile.mkdtemp(prefix="solve-", dir=app.runs))
 
 
+MAX_TEXT = 1 << 20
+"""Bytes of YAML text taken (as run-scenario takes scenario files of at most 1 MiB)."""
+
+
 def run_scenario(app: BendformHops, scenario: str, overrides: list[str]) -> Reply:
+    if len(scenario.encode()) > MAX_TEXT:
+        return Reply(errors=[f"Scenario: {len(scenario.encode())} bytes of text; scenarios are at most 1 MiB"])
     folder = _new_folder(app)
     name, text = _scenario_source(scenario)
     out, reply = _solve(name, text, [str(o) for o in overrides], folder)
@@ -380,8 +387,8 @@ def form_find_strips(app: BendformHops, curves, b, t, E, G, density, strength, s
     except StripsError as e:
         return Reply(errors=[str(e)])
     folder = _new_folder(app)
-    (folder / "strips.yaml").write_text(text, encoding="utf-8")
-    out, reply = _solve(str(folder / "strips.yaml"), None, [], folder)
+    (folder / "strips.yaml").write_text(text, encoding="utf-8")  # beside its run, for the record
+    out, reply = _solve("strips.yaml", text, [], folder)
     reply.values["Scenario"] = text.rstrip("\n").split("\n")
     if out is not None:
         run = stored.read_info(out)

@@ -305,6 +305,12 @@ def test_form_find_strips_input_errors(app):
     ok, reply = solve(app, "FormFindStrips", Curves=[line], Supports=[P(0, 0, 0)], MoveFrom=[P(2, 0, 0)],
                       MoveTo=[], Hint=None, **ELASTICA)
     assert not ok and reply["errors"] == ["MoveFrom and MoveTo: give as many points in each (1 and 0)"]
+    # no supports: the strip would fall; refused before solving, in run-scenario's words, with the YAML built
+    ok, reply = solve(app, "FormFindStrips", Curves=[line], Supports=[], MoveFrom=[], MoveTo=[], Hint=None,
+                      **{**ELASTICA, "SelfWeight": True})
+    (err,) = reply["errors"]
+    assert not ok and err.startswith("error: invalid scenario\nstrips.yaml:") and "is a mechanism" in err
+    assert decode(reply, "Scenario")["{0}"][0].startswith("# Built by bendform-hops")
 
 
 def test_crossing_strips_get_a_node_and_a_join_at_the_crossing():
