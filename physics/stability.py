@@ -280,3 +280,79 @@ def check(system, prob, x: np.ndarray, residual_force: float = 0.0, backend: str
     mode = mode_rows(v, prob.free_flat, system.rows)
     words = describe_mode(model, x, mode, prob.fixed, verdict) if verdict != "stable" else ""
     return Stability(verdict, np.asarray(w, float), mode, tau, negative, words, solves)
+
+
+# ------------------------------------------------------------ buckling
+def buckling_factors(H0: sp.spmatrix, H1: sp.spmatrix, k: int = 3, backend: str = "auto"):
+    """(factors (<= k,), modes (n, <= k)): the lowest load factors lambda > 0 at which
+    ``H0 + lambda (H1 - H0)`` becomes singular (the secant, or linear, buckling analysis), or None
+    when neither end is positive definite.
+
+    H0 and H1 are the free Hessians at the start and end of a change (a stage's loads, say): the
+    stiffness is taken to change linearly with the load factor, which is exact for the geometric
+    stiffness of a pre-buckling state that does not change shape (a straight column: ``K_0 + lambda K_G``).
+    The pencil is solved about the end, which a checked stage reaches stable (H1 positive definite):
+    ``-(H1 - H0) phi = nu H1 phi`` with ``lambda = 1 + 1 / nu`` for the largest ``nu > 0``; about the
+    start when only that is positive definite (``lambda = 1 / mu``).
+    """
+    n = H0.shape[0]
+    if n == 0 or H0.shape != H1.shape:
+        return None
+    dH = sp.csc_matrix(H1 - H0)
+    base, solve = H1, factor_pd(H1, backend)
+    if solve is None:
+        base, solve = H0, factor_pd(H0, backend)
+        if solve is None:
+            return None
+    about_end = base is H1
+    k = max(1, min(k, n - 2)) if n > 3 else 1
+    if n <= 60:
+        import scipy.linalg as sl
+
+        mu, V = sl.eigh(-dH.toarray(), base.toarray())
+        order = np.argsort(-mu)
+        mu, V = mu[order][:k], V[:, order][:, :k]
+    else:
+        op = LinearOperator((n, n), matvec=lambda b: solve(np.asarray(b, float).reshape(-1)), dtype=float)
+        v0 = 1.0 + 0.01 * np.cos(np.arange(n))
+        mu, V = eigsh(-dH, k=k, M=sp.csc_matrix(base), Minv=op, which="LA", v0=v0, tol=1e-12,
+                      maxiter=max(2000, 20 * n))
+        order = np.argsort(-mu)
+        mu, V = mu[order], V[:, order]
+    keep = mu > 0
+    mu, V = mu[keep], V[:, keep]
+    lam = 1.0 + 1.0 / mu if about_end else 1.0 / mu
+    order = np.argsort(lam)
+    return lam[order], V[:, order]
+
+
+def stage_buckling(system, prob, x0: np.ndarray, x1: np.ndarray, k: int = 3, backend: str = "auto"):
+    """(factors, modes (k, rows, 3)) of the change from coordinates x0 to x1 on ``prob``'s free dofs
+    (see ``buckling_factors``); None when it cannot be computed."""
+    if np.shape(x0) != np.shape(x1):
+        return None
+    H0 = system.hessian(np.asarray(x0, float), prob.dof_index).copy()
+    H1 = system.hessian(np.asarray(x1, float), prob.dof_index)
+    out = buckling_factors(H0, H1, k, backend)
+    if out is None:
+        return None
+    lam, V = out
+    modes = np.stack([mode_rows(V[:, j], prob.free_flat, system.rows) for j in range(V.shape[1])]) \
+        if V.shape[1] else np.zeros((0, system.rows, 3))
+    return lam, modes
+
+
+def buckling(model, supports, loads, start, end, settings=None, k: int = 3):
+    """The linear (secant) buckling factors of the change from State ``start`` to State ``end`` under
+    the supports and loads of the end: (factors, modes (k, rows, 3)), or None (see ``buckling_factors``).
+
+    A factor lambda says the change (a stage's loads) times lambda makes the structure's stiffness
+    singular, measured from the start: 1.8 is a margin of 80 % on the stage's loads."""
+    from .solvers.common import NewtonSettings, initial_position, prepare
+
+    settings = settings if settings is not None else NewtonSettings()
+    x0, x1 = initial_position(model, start), initial_position(model, end)
+    prob = prepare(model, supports, loads, x1, settings)
+    if prob.free_count == 0:
+        return None
+    return stage_buckling(prob.system, prob, x0, x1, k, getattr(settings, "linear_solver", "auto"))

@@ -144,12 +144,14 @@ class Supports:
         return replace(self, fixed=fixed, target=target)
 
     def release(self, nodes=None, axes: str | None = None) -> "Supports":
-        """Free ``axes`` of ``nodes`` (all nodes when None); releasing all axes also drops clamps there."""
+        """Free ``axes`` of ``nodes`` (all nodes when None); releasing all axes also drops clamps and twist
+        holds there. A clamp released in one or two axes stays a clamp that slides: its end node is free
+        along those axes while its tangent (and director) stay held (a sliding clamp)."""
         nodes = np.arange(self.fixed.shape[0]) if nodes is None else np.atleast_1d(np.asarray(nodes, np.int64))
         mask = axis_mask(axes)
         fixed = self.fixed.copy()
         fixed[np.ix_(nodes, np.flatnonzero(mask))] = False
-        keep = ~np.isin(self.clamp_nodes[:, 0], nodes) if mask.any() else np.ones(self.clamp_count, bool)
+        keep = ~np.isin(self.clamp_nodes[:, 0], nodes) if mask.all() else np.ones(self.clamp_count, bool)
         fork = ~np.isin(self.fork_nodes, nodes) if mask.all() else np.ones(self.fork_count, bool)
         return replace(self, fixed=fixed, **self._clamps_kept(keep), fork_nodes=self.fork_nodes[fork],
                        fork_tangent=self.fork_tangent[fork], fork_normal=self.fork_normal[fork])

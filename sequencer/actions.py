@@ -284,6 +284,9 @@ class Release(Action):
       axes: z                  # default: all axes
     ```
 
+    Releasing one or two axes of a clamped rod end makes it a sliding clamp: the end node moves freely
+    along those axes while the clamp keeps holding its tangent (and a framed strip's face normal).
+
     A release that frees nothing is refused (a FieldError on ``nodes`` naming the nodes and the axes):
     when none of the selected nodes is supported in ``axes`` (a pin or roller fixing one of them, or a
     clamp or twist fork for a release of all axes), the selection is almost surely a mistake. A larger

@@ -104,6 +104,13 @@ class StageResult:
     """The first mode of a state that is not stable, in words."""
     mode: np.ndarray | None = None
     """(rows, 3) the first mode of a state that is not stable (node displacements, director turns)."""
+    buckling_factors: np.ndarray | None = None
+    """The stage's lowest linear buckling factors (physics.stability.buckling), ascending; None when not
+    asked for (``buckling: true`` or a buckling_factor expectation); empty when none is positive."""
+    buckling_modes: np.ndarray | None = None
+    """(k, rows, 3) their modes."""
+    buckling_note: str = ""
+    """Why the buckling factors could not be computed ('' when they were, or were not asked for)."""
 
     @property
     def passed(self) -> bool:
@@ -220,6 +227,14 @@ def check_expectations(stage: Stage, ctx: Context, r: StageResult) -> list[str]:
         if exp.check == "no_snap":
             if r.snapped:
                 out.append(f"{tag}): {r.snap_reason}")
+            continue
+        if exp.check == "buckling_factor":
+            if r.buckling_factors is None or not r.buckling_factors.size:
+                out.append(f"{tag}): no buckling factor: {r.buckling_note or 'no positive factor'}")
+                continue
+            msg = _bounds_failure(f"{tag})", float(r.buckling_factors[0]), exp)
+            if msg:
+                out.append(msg)
             continue
         if exp.check == "no_clash":
             c = r.clearance
@@ -350,6 +365,8 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         snapped=snapped, snap_reason=snap_reason, clearance=gap,
         contact_force=res.contact_force if ctx.model.contact is not None and ctx.model.contact.enabled else None)
     r.frames_axial_force, r.frames_bending_moment = _frame_forces(stage, ctx0, index, N, rec, ctx.model)
+    if converged and (getattr(stage, "buckling", False) or any(e.check == "buckling_factor" for e in stage.expect)):
+        _buckling(r, ctx0, ctx, x, d, settings)
     r.failures = check_expectations(stage, ctx, r) if converged else []
     verdict = _stability_verdict(r, stab if converged else None, stage.accept)
     if converged:
@@ -366,6 +383,24 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
                                               else " (contact is off for this scene)"))
     r.settings = resolved
     return r, replace(ctx, position=x, director=d)
+
+
+def _buckling(r: StageResult, ctx0: Context, ctx: Context, x: np.ndarray, d, settings) -> None:
+    """The stage's linear buckling factors, from its start to its end, onto ``r``."""
+    from physics.stability import buckling
+
+    if ctx0.model.node_count != ctx.model.node_count:
+        r.buckling_factors, r.buckling_note = np.zeros(0), "the stage changed the model's nodes"
+        return
+    out = buckling(ctx.model, ctx.supports, ctx.loads, State(position=ctx0.position, director=ctx0.director),
+                   State(position=x, director=d), settings)
+    if out is None:
+        r.buckling_factors = np.zeros(0)
+        r.buckling_note = "neither the stage's start nor its end is stable (no positive definite stiffness)"
+        return
+    r.buckling_factors, r.buckling_modes = np.asarray(out[0], float), out[1]
+    if not r.buckling_factors.size:
+        r.buckling_note = "no load factor makes the stiffness singular (the stage's change only stiffens)"
 
 
 def _stability_verdict(r: StageResult, stab, accept: list[str]) -> str:

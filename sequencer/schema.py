@@ -393,9 +393,15 @@ class ExpectNoClash(Strict):
     """[m] the smallest clearance allowed (0: touching is fine, overlapping is not)."""
 
 
+class ExpectBucklingFactor(_Bounds):
+    check: Literal["buckling_factor"]
+    """The stage's lowest linear buckling factor (physics.stability.buckling): the factor on the stage's
+    change (its loads) at which the stiffness becomes singular, from the Hessians at its start and end."""
+
+
 EXPECT_TYPES = {"converged": ExpectConverged, "position": ExpectPosition, "reaction_sum": ExpectReactionSum,
                 "max_displacement": ExpectMaxDisplacement, "max_utilisation": ExpectMaxUtilisation,
-                "no_snap": ExpectNoSnap, "no_clash": ExpectNoClash}
+                "no_snap": ExpectNoSnap, "no_clash": ExpectNoClash, "buckling_factor": ExpectBucklingFactor}
 Expectation = Annotated[Union[tuple(EXPECT_TYPES.values())], Field(discriminator="check")]  # type: ignore[valid-type]
 
 ActionSpec = Annotated[Union[tuple(ACTIONS.values())], Field(discriminator="action")]  # type: ignore[valid-type]
@@ -411,6 +417,8 @@ class Stage(Strict):
     accept: list[Literal["mechanism", "unstable"]] = []
     """Final states the stage accepts although they are not stable (physics.stability): a mechanism or an
     unstable equilibrium fails the stage otherwise."""
+    buckling: bool = False
+    """Compute the stage's linear buckling factors (also done when an expectation asks for one)."""
 
 
 class ObstacleSpec(Strict):

@@ -26,6 +26,8 @@ Layout::
         final/joint_moment (k,3), final/joint_utilisation (k,) at rigid frame joints (framed splices), if any,
         final/mode (rows,3) the first eigenvector of a state that is not stable (node displacements, then a
                             framed rod's director turns l theta in the first column), scaled to max 1
+        final/buckling_modes (k,rows,3) the modes of attrs buckling_factors (the stage's lowest linear buckling
+                            factors, ascending; stages with ``buckling: true`` or a buckling_factor expectation)
         final/clamp_moment (c,) [N m] (the bending moment at each clamp, supports/clamp_nodes order; stages
                             with clamps only)
         final/director (t,3), final/hinge_moment (h,3) [N m] (about the weak and strong axes, and the
@@ -431,6 +433,12 @@ class RunWriter:
             _ds(fi, "joint_utilisation", r.joint_utilisation)
         if getattr(r, "mode", None) is not None:  # the first mode of a state that is not stable (rows, 3)
             _ds(fi, "mode", r.mode)
+        if getattr(r, "buckling_factors", None) is not None:  # linear buckling (physics.stability.buckling)
+            a["buckling_factors"] = np.asarray(r.buckling_factors, float)
+            if r.buckling_note:
+                a["buckling_note"] = r.buckling_note
+            if r.buckling_modes is not None and len(r.buckling_modes):
+                _ds(fi, "buckling_modes", r.buckling_modes)
         if getattr(r, "final_director", None) is not None:  # rods with a material frame
             _ds(fi, "director", r.final_director)
             _ds(fi, "hinge_moment", r.hinge_moment)

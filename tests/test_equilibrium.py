@@ -183,3 +183,71 @@ def test_an_unloaded_pinned_rod_is_not_unstable(tmp_path):
                                           "      - {action: pin, nodes: [rod.start, rod.end]}\n"))
     (r,) = res.stages
     assert res.ok and r.stability == "stable"
+
+
+# ------------------------------------------------------------------ linear buckling
+EULER_SUPPORTS = {
+    1: "      - {action: clamp, nodes: rod.start}\n",
+    2: "      - {action: pin, nodes: rod.start}\n      - {action: pin, nodes: rod.end, axes: yz}\n",
+    3: "      - {action: clamp, nodes: rod.start}\n      - {action: pin, nodes: rod.end, axes: yz}\n",
+    # the top end a sliding clamp: clamped, then released along the column's axis
+    4: "      - {action: clamp, nodes: [rod.start, rod.end]}\n      - {action: release, nodes: rod.end, axes: x}\n",
+}
+
+
+@pytest.mark.parametrize("case", [1, 2, 3, 4])
+def test_euler_cases_as_buckling_factors(tmp_path, case):
+    from physics.closed_form import euler_critical_load
+
+    EI = 2.1e11 * np.pi * 0.01 ** 4 / 64
+    P_cr = euler_critical_load(case) * EI  # L = 1 m
+    P = 0.5 * P_cr
+    stages = f"""  - name: support
+    actions:
+{EULER_SUPPORTS[case]}  - name: load
+    buckling: true
+    actions:
+      - {{action: load, nodes: rod.end, force: [{-P}, 0, 0]}}
+    expect:
+      - {{check: buckling_factor, min: 1.99, max: 2.01}}
+"""
+    res = run_text(tmp_path, rod_scenario(stages, segments=100))
+    assert res.ok, res.message
+    load = res.stages[1]
+    assert load.stability == "stable"
+    lam = load.buckling_factors
+    assert lam[0] * P == pytest.approx(P_cr, rel=1e-3)
+    assert lam.size < 2 or lam[1] > 1.5 * lam[0]  # the first mode alone (the next is a higher one)
+    mode = load.buckling_modes[0][: load.model.node_count]
+    # sideways in the scene's plane (the planar lock holds the other transverse axis), unit amplitude
+    side = np.abs(mode[:, 1:]).max(axis=0)
+    assert side.max() == pytest.approx(1.0) and side.min() == 0.0
+    with h5py.File(tmp_path / "s.h5") as f:
+        g = f["stages/01_load"]
+        assert np.allclose(g.attrs["buckling_factors"], lam)
+        assert g["final/buckling_modes"].shape == (lam.size, load.model.node_count, 3)
+
+
+def test_a_buckling_factor_below_the_minimum_fails_the_stage(tmp_path):
+    EI = 2.1e11 * np.pi * 0.01 ** 4 / 64
+    stages = f"""  - name: support
+    actions:
+{EULER_SUPPORTS[2]}  - name: load
+    actions:
+      - {{action: load, nodes: rod.end, force: [{-0.5 * np.pi ** 2 * EI}, 0, 0]}}
+    expect:
+      - {{check: buckling_factor, min: 2.5}}
+"""
+    res = run_text(tmp_path, rod_scenario(stages, segments=40))
+    assert not res.ok and "buckling_factor" in res.message and "below the minimum 2.5" in res.message
+
+
+def test_a_sliding_clamp_keeps_its_tangent():
+    from physics import Supports
+
+    loaded = load_scenario("euler.yaml")
+    model = loaded.compiled.model
+    rod = model.rod_node_list[model.rod_names.index("case4")]
+    sup = Supports.free(model).clamps(model, [rod[0], rod[-1]]).release(rod[-1], "x")
+    assert sup.clamp_count == 2 and not sup.fixed[rod[-1], 0] and sup.fixed[rod[-1], 1:].all()
+    assert sup.release(rod[-1]).clamp_count == 1  # all axes: the clamp goes
