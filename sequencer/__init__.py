@@ -4,6 +4,7 @@ Imports physics, numpy, scipy, pydantic, yaml and h5py (store.py only); never re
 Public API::
 
     from sequencer import load_scenario, run, ScenarioError, ACTIONS
+    from sequencer import allow_files, may_read  # files a scenario (or a sweep) may read besides its folder
 
 ``load_scenario(path, overrides=["a.b=1"])`` (:mod:`sequencer.load`) validates a scenario file (file,
 line and field in every error) and dry-runs its stages; ``run(loaded, out)``
@@ -30,13 +31,17 @@ _EXPORTS = {
     "Scenario": ".schema",
     "resolve_path": ".schema",
     "load_scenario": ".load",
+    "allow_files": ".build",
+    "may_read": ".build",
+    "ALLOW_FILES_ENV": ".build",
 }
 
 __all__ = ["ACTIONS", "ScenarioError", "Event", "RunResult", "StageResult", "run", "LoadedScenario", "Scenario",
-           "load_scenario", "resolve_path"]
+           "load_scenario", "resolve_path", "allow_files", "may_read", "ALLOW_FILES_ENV"]
 
 if TYPE_CHECKING:  # pragma: no cover
     from .actions import ACTIONS
+    from .build import ALLOW_FILES_ENV, allow_files, may_read
     from .errors import ScenarioError
     from .load import load_scenario
     from .runner import Event, RunResult, StageResult, run

@@ -66,7 +66,8 @@ def run_scenario_main(argv: list[str] | None = None) -> int:
     p.add_argument("-o", "--output", help="output HDF5 file (default: results/<scenario file stem>.h5, e.g. results/my.h5 "
                         "for my.yaml, whatever its name: says)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario field by dotted path, e.g. geometry.rods.0.segments=16")
+                   help="override a scenario field by dotted path, e.g. geometry.rods.0.segments=16; a stage, "
+                        "rod or action by its index or its name, e.g. stages.bend.solver.tol=1e-9")
     p.add_argument("--resume", action="store_true",
                    help="continue from the last completed stage in the output (-o, or the default "
                         "results/<scenario file stem>.h5)")

@@ -31,7 +31,7 @@ import re
 
 import yaml
 
-from .errors import Issue, ScenarioError
+from .errors import Issue, ScenarioError, suggest
 
 Path_ = tuple
 
@@ -236,8 +236,29 @@ def _key(container: Any, part: str):
     return part
 
 
+def _named_item(items: list, part: str, label: str, where: str) -> int:
+    """The index of the one item of ``items`` (mappings) whose ``name`` is ``part``: ``stages.bend`` is the
+    stage named bend. ScenarioError when none is (listing the names) or several are."""
+    names = [str(it["name"]) for it in items if isinstance(it, dict) and "name" in it]
+    hits = [j for j, it in enumerate(items) if isinstance(it, dict) and str(it.get("name")) == part]
+    if len(hits) == 1:
+        return hits[0]
+    if hits:
+        msg = f"{len(hits)} items are named {part!r} (items {', '.join(map(str, hits))}): give the index"
+    elif names:
+        shown = ", ".join(repr(n) for n in names[:12]) + (", ..." if len(names) > 12 else "")
+        msg = (f"no item {part!r}{suggest(part, names)} (the list has {len(items)} items; give an index 0.."
+               f"{len(items) - 1} or a name: {shown})")
+    else:
+        msg = f"no item {part} (the list has {len(items)} items)"
+    raise ScenarioError([Issue(label, None, where, msg)])
+
+
 def apply_overrides(data: Any, assignments: list[str], source: str) -> tuple[Any, Overrides]:
-    """Apply ``KEY=VALUE`` assignments (dotted paths, VALUE parsed as YAML) to ``data`` in place."""
+    """Apply ``KEY=VALUE`` assignments (dotted paths, VALUE parsed as YAML) to ``data`` in place.
+
+    A list item is addressed by its index (``stages.1``, ``-1`` the last) or, in a list of named mappings,
+    by its name (``stages.bend``, ``geometry.rods.e1``)."""
     ov = Overrides()
     for arg in assignments:
         label = f"--set {arg}"
@@ -257,7 +278,9 @@ def apply_overrides(data: Any, assignments: list[str], source: str) -> tuple[Any
             k = _key(node, part)
             last = i == len(parts) - 1
             if isinstance(node, list):
-                if k is None or not -len(node) <= k < len(node):
+                if k is None:
+                    k = _named_item(node, part, label, ".".join(parts[: i + 1]))
+                if not -len(node) <= k < len(node):
                     raise ScenarioError([Issue(label, None, ".".join(parts[: i + 1]),
                                                f"no item {part} (the list has {len(node)} items)")])
                 k = k % len(node)

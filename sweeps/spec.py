@@ -348,7 +348,7 @@ def _base_scenario(scen: str, sweep_file: Path, where: "_Where") -> str:
     or one allowed with --allow-files / $BENDFORM_ALLOW_FILES (:func:`sequencer.build.may_read`), else the
     bundled scenario of that bare name. Any other path is refused before it is opened, so a sweep from
     elsewhere neither reads nor tells of files outside its folder (not even whether they exist)."""
-    from sequencer.build import ALLOW_FILES_ENV, may_read
+    from sequencer import ALLOW_FILES_ENV, may_read
 
     folder = sweep_file.parent
     rel = folder / scen

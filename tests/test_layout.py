@@ -75,7 +75,7 @@ def test_review_uses_only_the_store_of_sequencer():
 
 
 def test_sweeps_use_the_public_api_store_errors_and_yaml_reading_of_sequencer():
-    public = {"load_scenario", "run", "resolve_path", "ScenarioError"}
+    public = {"load_scenario", "run", "resolve_path", "ScenarioError", "may_read", "ALLOW_FILES_ENV"}
     allowed = ({"sequencer", "sequencer.store", "sequencer.errors", "sequencer.yamlio", "sequencer.tables"}
                | {f"sequencer.{n}" for n in public})
     for p in _files("sweeps"):

@@ -256,3 +256,19 @@ def test_merge_keys_follow_yaml_the_first_merged_mapping_and_the_own_keys_win():
     got = load_yaml(text, "t.yaml")[0]
     assert got == yaml.safe_load(text)
     assert got["c"] == {"x": 1, "y": 1, "z": 2, "w": 0} and got["d"] == {"x": 9, "y": 1, "z": 2}
+
+
+def test_set_addresses_a_stage_or_a_rod_by_its_name():
+    """``--set stages.buckle...`` is the stage named buckle (as its index is); an unknown name lists the names."""
+    by_name = load_scenario("elastica.yaml", ["stages.buckle.actions.1.by.0=-0.4", "geometry.rods.strip.segments=12"])
+    by_index = load_scenario("elastica.yaml", ["stages.1.actions.1.by.0=-0.4", "geometry.rods.0.segments=12"])
+    assert by_name.sha256 == by_index.sha256 and by_name.compiled.model.node_count == 13
+    with pytest.raises(ScenarioError) as e:
+        load_scenario("elastica.yaml", ["stages.bukle.actions.1.by.0=-0.4"])
+    issue = e.value.issues[0]
+    assert issue.source == "--set stages.bukle.actions.1.by.0=-0.4" and issue.field == "stages.bukle"
+    assert issue.message == ("no item 'bukle'; did you mean 'buckle'? (the list has 3 items; give an index 0..2 or "
+                             "a name: 'pin-ends', 'buckle', 'self-weight')"), issue.message
+    with pytest.raises(ScenarioError) as e:  # a value refused later names the --set argument that gave it
+        load_scenario("elastica.yaml", ["stages.buckle.actions.1.by.0=[1, 2]"])
+    assert e.value.issues[0].source == "--set stages.buckle.actions.1.by.0=[1, 2]", e.value.issues
