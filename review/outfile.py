@@ -3,7 +3,7 @@
 Every writer of :mod:`review` writes to a working file beside its target (``.NAME.PID.part.SUFFIX``, the
 suffix kept so a writer that picks its format by name still picks it) and renames it over the target
 only when it is complete: a full disk or a killed process leaves the old file (or none), never a 0-byte
-or half-written one. A failure is an :class:`sequencer.errors.OutputError` naming the target.
+or half-written one. A failure is an :class:`OutputError` (``store.OutputError``) naming the target.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import Iterator
 
-from sequencer.errors import OutputError
+from sequencer import store
 
 
 def problem(out: Path) -> str | None:
@@ -27,10 +27,10 @@ def problem(out: Path) -> str | None:
     return None
 
 
-def error(out: Path, e: OSError) -> OutputError:
+def error(out: Path, e: OSError) -> store.OutputError:
     """The one-sentence error of a write to ``out`` that failed with ``e``."""
     full = " (the disk is full)" if getattr(e, "errno", None) == errno.ENOSPC else ""
-    return OutputError(out, f"cannot write: {e.strerror or e}{full}; nothing was written")
+    return store.OutputError(out, f"cannot write: {e.strerror or e}{full}; nothing was written")
 
 
 @contextlib.contextmanager
@@ -43,7 +43,7 @@ def replacing(out: str | Path) -> Iterator[Path]:
     out = Path(out)
     why = problem(out)
     if why:
-        raise OutputError(out, why)
+        raise store.OutputError(out, why)
     real = Path(os.path.realpath(out))
     work = real.with_name(f".{real.stem}.{os.getpid()}.part{real.suffix}")
     try:

@@ -2,9 +2,9 @@
 
 The page needs no network: plotly.js is written into the file
 (``include_plotlyjs=True``). It shows the structure in 3D with members
-coloured by bending utilisation (|M| where no strength is known) or by axial
-force, the supports, a stage selector, one frame slider per stage (the
-selected stage's is shown) and the stage table. Needs the optional
+coloured by utilisation (combined normal stress / strength; |M| where no
+strength is known) or by axial force, the supports, a stage selector, one
+frame slider naming the frame and the stage table. Needs the optional
 ``plotly`` package (``pip install 'bendform[viewer]'``).
 
 Strips with a material frame are drawn as ribbons of their real width: one
