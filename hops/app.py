@@ -31,13 +31,21 @@ from typing import Callable
 
 import numpy as np
 import rhino3dm
-from ghhops_server import base, params
-from ghhops_server.component import HopsComponent
 
-from sequencer.errors import ScenarioError
+_root = logging.getLogger()
+_root_before = (list(_root.handlers), _root.level)
+from ghhops_server import base, params  # noqa: E402
+from ghhops_server.component import HopsComponent  # noqa: E402
 
-from . import stored
-from .strips import Strips, StripsError, scenario as strips_scenario
+# ghhops-server calls logging.basicConfig(level=DEBUG) when imported: undo it for the program importing hops
+for _h in [h for h in _root.handlers if h not in _root_before[0]]:
+    _root.removeHandler(_h)
+_root.setLevel(_root_before[1])
+
+from sequencer.errors import ScenarioError  # noqa: E402
+
+from . import stored  # noqa: E402
+from .strips import Strips, StripsError, scenario as strips_scenario  # noqa: E402
 
 log = logging.getLogger("bendform.hops")
 
