@@ -168,6 +168,11 @@ def test_two_spliced_strips_give_cut_files_that_rebuild_the_flat_model(two_strip
     got_pts = np.vstack([o[1:ARC_SEG], o[ARC_SEG + 2:-1]])
     dist = lambda p: np.linalg.norm(p[:, None] - p[None], axis=2)
     assert np.abs(dist(got_pts) - dist(want_pts)).max() < 1e-12  # congruent: the same shape in its own frame
+    # not its mirror image: seen from its normal it turns to the right (-v), as laid out; u runs along the
+    # first chord, half a step off the arc's tangent
+    end = o[ARC_SEG:ARC_SEG + 2].mean(axis=0)
+    turn = np.array([[math.cos(step / 2), -math.sin(step / 2)], [math.sin(step / 2), math.cos(step / 2)]])
+    assert np.allclose(end, turn @ [R * math.sin(SWEEP), -R * (1 - math.cos(SWEEP))], atol=1e-12, rtol=0)
 
     # the DXF: metres, one layer per strip, outlines closed at their sheet places, holes, labels
     doc = ezdxf.readfile(out / "parts.dxf")
