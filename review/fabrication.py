@@ -370,8 +370,11 @@ def _text_height(p: Part) -> float:
 
 
 def _label_place(p: Part) -> tuple[np.ndarray, float]:
-    """(sheet position, rotation [deg]) of the part's label: mid-length on the centreline, along it."""
-    s = 0.5 * p.length
+    """(sheet position, rotation [deg]) of the part's label: on the centreline, along it, in the middle of
+    the longest stretch between its ends and holes (so it is not engraved over a hole)."""
+    stops = np.unique(np.concatenate([[0.0, p.length], p.holes[:, 0]]))
+    k = int(np.argmax(np.diff(stops)))
+    s = 0.5 * (stops[k] + stops[k + 1])
     a, b = p.point(s - 1e-3), p.point(s + 1e-3)
     return p.point(s) + p.offset, float(np.degrees(np.arctan2(b[1] - a[1], b[0] - a[0])))
 
