@@ -2,5 +2,6 @@
 Imports numpy, matplotlib and optional viewers, and of sequencer only :mod:`sequencer.store` (and sequencer.errors).
 
 Modules: :mod:`review.stored` (a stored run as plain arrays), :mod:`review.pictures`, :mod:`review.viewer`,
-:mod:`review.xdmf`, :mod:`review.rhino`, :mod:`review.cli` (``scenario-history``).
+:mod:`review.xdmf`, :mod:`review.rhino`, :mod:`review.fabrication` (cut files: parts flat, DXF, .3dm, CSV),
+:mod:`review.cli` (``scenario-history``).
 """
