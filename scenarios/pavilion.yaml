@@ -84,7 +84,7 @@ solver:
   method: newton
   tol: 1.0e-8
   max_iter: 300
-  options: {axial_continuation: false}   # 78 instead of 277 iterations to pull the ring together
+  options: {axial_continuation: false}   # 94 instead of 282 iterations to pull the ring together
 
 recording:
   record_every: 0

@@ -55,7 +55,7 @@ steps in the short stages (a Newton solve of 5-15 iterations); 20 % those of
 the long continuations (the pavilion's 61-iteration pull-together). What the
 band still catches is what matters: a solver that lost its quadratic
 convergence, or a continuation that stopped working, changes the count by a
-factor (the pavilion's pull-together took 277 iterations with the axial
+factor (the pavilion's pull-together takes 282 iterations with the axial
 continuation and 94 without it).
 
 ``converged`` and the probe node's index are compared exactly.
