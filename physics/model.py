@@ -136,6 +136,11 @@ class Model:
     """(r, 3) [N m2] EI1 (weak), EI2 (strong) and GJ of each rod (GJ 0 without a frame)."""
     rod_width: np.ndarray | None = None
     """(r,) [m] section width across the second axis (a strip's b), for drawing ribbons."""
+    link_edge: np.ndarray | None = None
+    """(k, 2) int the frame edge whose director (face normal) offsets each end of a link; -1: at the node."""
+    link_offset: np.ndarray | None = None
+    """(k, 2) [m] each end's offset along that director: a face link joins two strips at their faces
+    (physics.terms.face_links), 0 for a link between centreline nodes."""
     rod_thickness: np.ndarray | None = None
     """(r,) [m] section extent across the first axis (2 c: a strip's t, a round rod's d): the body's
     thickness for contact (physics.contact)."""
@@ -179,6 +184,9 @@ class Model:
                 object.__setattr__(self, key, value)
         if self.rod_thickness is None:
             object.__setattr__(self, "rod_thickness", self.rod_width.copy())
+        if self.link_edge is None or self.link_edge.shape[0] != self.link_count:
+            object.__setattr__(self, "link_edge", np.full((self.link_count, 2), -1, np.int64))
+            object.__setattr__(self, "link_offset", np.zeros((self.link_count, 2)))
         if len(self.rod_model) != r:
             object.__setattr__(self, "rod_model", tuple(
                 "material frame" if self.rod_framed[i] else "bending vector" for i in range(r)))
@@ -274,25 +282,62 @@ class Model:
         )
         return new, idx
 
-    def with_links(self, nodes: np.ndarray, stiffness: np.ndarray | None = None) -> tuple["Model", np.ndarray]:
+    def with_links(self, nodes: np.ndarray, stiffness: np.ndarray | None = None, edges: np.ndarray | None = None,
+                   offsets: np.ndarray | None = None) -> tuple["Model", np.ndarray]:
         """A new model with zero-length penalty links appended; returns (model, new link indices).
 
         The default stiffness is LINK_STIFFNESS_FACTOR times the stiffest axial
         spring EA/L0 at either node, so a link opens by a tenth of the elastic
-        elongation of its neighbouring segments under the same force.
+        elongation of its neighbouring segments under the same force. ``edges`` and
+        ``offsets`` (k, 2) make face links: each end offset along its frame edge's director
+        (``face_joins`` computes them for strips joined at their faces).
         """
         nodes = np.asarray(nodes, dtype=np.int64).reshape(-1, 2)
         if stiffness is None:
             stiffness = LINK_STIFFNESS_FACTOR * self.node_axial_stiffness()[nodes].max(axis=1)
         k = nodes.shape[0]
         idx = np.arange(self.link_count, self.link_count + k)
+        edges = np.full((k, 2), -1, np.int64) if edges is None else np.asarray(edges, np.int64).reshape(k, 2)
+        offsets = np.zeros((k, 2)) if offsets is None else np.asarray(offsets, float).reshape(k, 2)
         new = replace(
             self,
             link_nodes=np.vstack([self.link_nodes, nodes]),
             link_stiffness=np.concatenate([self.link_stiffness, np.broadcast_to(stiffness, (k,))]).astype(float),
             link_active=np.concatenate([self.link_active, np.ones(k, bool)]),
+            link_edge=np.vstack([self.link_edge, edges]),
+            link_offset=np.vstack([self.link_offset, offsets]),
         )
         return new, idx
+
+    def face_joins(self, nodes: np.ndarray, at: np.ndarray | None = None,
+                   directors: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(edges, offsets) (k, 2) that join framed rods at their faces: each node's frame edge (the one starting
+        there, else the one ending there) and half its rod's thickness along that edge's director (its face
+        normal), on the side facing the other node; for coincident nodes the second strip goes on the first's
+        +d1 side. ``at``: (n, 3) positions and ``directors`` (t, 3) (default as built): the state the join is made in."""
+        nodes = np.asarray(nodes, np.int64).reshape(-1, 2)
+        X = self.node_position0 if at is None else np.asarray(at, float)
+        if self.edge_count == 0 or not np.all(self.rod_framed[self._node_rod(nodes.ravel())]):
+            raise ValueError("a join at the faces needs rods with a material frame (a 'normal') at both nodes")
+        first = np.full(self.node_count, -1, np.int64)
+        first[self.edge_nodes[::-1, 1]] = np.arange(self.edge_count)[::-1]
+        first[self.edge_nodes[::-1, 0]] = np.arange(self.edge_count)[::-1]
+        edges = first[nodes]
+        d1 = (self.edge_director0 if directors is None else np.asarray(directors, float))[edges]  # (k, 2, 3)
+        half = 0.5 * self.rod_thickness[self.edge_rod[edges]]
+        gap = X[nodes[:, 1]] - X[nodes[:, 0]]
+        side_a = np.einsum("ij,ij->i", gap, d1[:, 0])
+        sign_a = np.where(np.abs(side_a) > 1e-9 * (1.0 + np.abs(gap).max()), np.sign(side_a), 1.0)
+        # b faces a: opposite to a's chosen side, expressed along b's own director
+        sign_b = -sign_a * np.sign(np.einsum("ij,ij->i", d1[:, 0], d1[:, 1]) + 1e-300)
+        return edges, np.column_stack([sign_a * half[:, 0], sign_b * half[:, 1]])
+
+    def _node_rod(self, nodes: np.ndarray) -> np.ndarray:
+        """The rod of each node (its first rod where rods share it)."""
+        owner = np.full(self.node_count, -1, np.int64)
+        for r, rn in enumerate(self.rod_node_list[::-1]):
+            owner[rn] = self.rod_count - 1 - r
+        return owner[nodes]
 
     def with_bar_rest_length(self, bars: np.ndarray, rest_length: np.ndarray) -> "Model":
         """A new model with the rest length of the given bars changed (cable shortening)."""

@@ -42,6 +42,7 @@ from .linalg import SymmetricPattern
 from .model import Model
 from .state import Loads, Supports
 from .terms import Axial, Links, PlaneGuides, bending_from_clamps, bending_from_hinges
+from .terms.face_links import FaceLinks
 from .terms.rods import FramedRods, advance_directors, project_directors
 
 
@@ -338,7 +339,9 @@ class System:
         if model.framed:
             self.framed, self.framed_hinges, self.framed_clamps = _framed_rods(model, supports)
         self.links = None
-        links = np.flatnonzero(model.link_active)
+        face = model.link_active & np.any(model.link_offset != 0, axis=1)
+        links = np.flatnonzero(model.link_active & ~face)
+        self.face_links = FaceLinks(model, np.flatnonzero(face)) if face.any() else None
         if links.size:
             self.links = Links(model.link_nodes[links], model.link_stiffness[links])
             self.link_index = links
@@ -353,6 +356,10 @@ class System:
         if rows > n:
             self.f_ext = np.vstack([self.f_ext, np.zeros((rows - n, 3))])
         self.contact = _contact_term(model, supports, self.f_ext)
+        # terms whose Hessian pattern changes with the state or lies outside the fixed pattern: their
+        # triplets are added to the assembled matrix (contact pairs come and go; face links reach the
+        # directors of their edges)
+        self.extras = [t for t in (self.face_links, self.contact) if t is not None]
         self._scatter_nodes = np.concatenate([t.nodes.ravel() for t in terms]) if terms else np.zeros(0, np.int64)
         # operator form: y = B x stacks every term's strain-like vectors; forces = -B^T g(y)
         if terms:
@@ -376,8 +383,8 @@ class System:
 
     def internal_energy(self, x: np.ndarray) -> float:
         e = self.framed.energy(x) if self.framed is not None else 0.0
-        if self.contact is not None:
-            e += self.contact.energy(np.asarray(x).reshape(-1, 3))
+        for t in self.extras:
+            e += t.energy(np.asarray(x).reshape(-1, 3))
         if not self.terms:
             return e
         y = self._B @ x
@@ -412,8 +419,8 @@ class System:
             keep = dofs >= 0
             scale = max(scale, float(np.abs(g[keep]).max()))
             f = f - np.bincount(dofs[keep], weights=g[keep], minlength=f.size).reshape(f.shape)
-        if self.contact is not None:
-            g, _, fmax = self.contact.derivatives(np.asarray(x).reshape(-1, 3), hessian=False)
+        for t in self.extras:
+            g, _, fmax = t.derivatives(np.asarray(x).reshape(-1, 3), hessian=False)
             if fmax:
                 scale = max(scale, fmax)
                 f = f - g.reshape(f.shape)
@@ -580,8 +587,8 @@ class System:
         for g, slots, vals in asm.steps:
             np.add.at(data, slots, self._changing_values(g, x, geometric) if vals is None else vals)
         H = pat.csc.matrix(data[: pat.nnz])
-        if self.contact is not None:
-            _, (r, c, v), fmax = self.contact.derivatives(np.asarray(x).reshape(-1, 3))
+        for t in self.extras:
+            _, (r, c, v), _ = t.derivatives(np.asarray(x).reshape(-1, 3))
             if v.size:
                 r, c = dof_index[r], dof_index[c]
                 keep = (r >= 0) & (c >= 0)

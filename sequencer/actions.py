@@ -506,10 +506,16 @@ class Join(Action):
     nodes: Selector | None = None
     within: Pos | None = None
     type: Literal["pinned", "rigid"] = "pinned"
+    at: Literal["centrelines", "faces"] = "centrelines"
+    """Where a pinned join of two framed strips holds them: their centreline nodes (one place), or points half
+    their thickness out along their face normals, on the sides facing each other (a bolt: the strips lie face
+    to face, t apart)."""
     name: Name | None = None
 
     @model_validator(mode="after")
     def _form(self):
+        if self.at == "faces" and self.type != "pinned":
+            raise ValueError("at: faces is for pinned joins (a bolt); a rigid join of framed strips is a frame joint")
         pairs = self.a is not None and self.b is not None
         near = self.nodes is not None and self.within is not None
         if pairs == near or (self.a is None) != (self.b is None) or (self.nodes is None) != (self.within is None):
@@ -552,7 +558,13 @@ class Join(Action):
         _check_new_links(ctx.model, a, b, "a" if self.a is not None else "nodes")
         if self.type == "rigid":
             _check_rigid_frames(ctx.model, a, b)
-        model, links = ctx.model.with_links(np.column_stack([a, b]))
+        edges = offsets = None
+        if self.at == "faces":
+            try:
+                edges, offsets = ctx.model.face_joins(np.column_stack([a, b]), ctx.position, ctx.directors)
+            except ValueError as e:
+                raise FieldError("at", str(e)) from None
+        model, links = ctx.model.with_links(np.column_stack([a, b]), edges=edges, offsets=offsets)
         bars = np.zeros(0, np.int64)
         joints = np.zeros(0, np.int64)
         if self.type == "rigid":

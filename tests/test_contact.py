@@ -341,3 +341,71 @@ def test_obstacles_and_contact_forces_are_stored_and_drawn(tmp_path):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def _crossed_strips(gap=0.0):
+    """Two flat birch strips (50 x 4 mm) crossing at right angles, their middle nodes `gap` apart in z."""
+    m = Material(E=10e9, G=0.6e9, density=0.0)
+    b = ModelBuilder()
+    A = b.add_rod([[-0.5, 0, 0], [0.5, 0, 0]], m, Section.rectangle(0.05, 0.004), segments=20, normal=[0, 0, 1],
+                  name="A")
+    B = b.add_rod([[0, -0.5, gap], [0, 0.5, gap]], m, Section.rectangle(0.05, 0.004), segments=20,
+                  normal=[0, 0, 1], name="B")
+    model = b.finalize()
+    a, c = model.rod_node_list[A], model.rod_node_list[B]
+    return model, a, c
+
+
+def test_a_bolt_at_the_faces_holds_two_strips_face_to_face():
+    """A join at the faces of two strips whose centrelines cross at one point pushes them a thickness apart
+    (the bolt passes through both, the strips lie on each other), where a centreline join keeps them in one
+    place; with contact on, the strips are then clear of each other away from the bolt."""
+    model, a, c = _crossed_strips()
+    mid_a, mid_c = a[10], c[10]
+    edges, offsets = model.face_joins(np.array([[mid_a, mid_c]]))
+    assert np.allclose(np.abs(offsets), 0.002)
+    joined, _ = model.with_links(np.array([[mid_a, mid_c]]), edges=edges, offsets=offsets)
+    joined = replace(joined, contact=ContactSettings())
+    ends = np.concatenate([a[[0, -1]], c[[0, -1]]])
+    sup = Supports.free(joined).pin(ends).hold_twist(joined, ends, joined.rod_ends(ends)["tangent"],
+                                                     np.tile([0, 0, 1.0], (4, 1)))
+    # the start: the strips overlap at the crossing, where the bolt's reach excludes contact
+    state, report = solve(joined, sup, Loads.none(joined), None, settings_for("newton", tol=1e-10))
+    assert report.converged, report.reason
+    gap = state.position[mid_c] - state.position[mid_a]
+    # along the normal of the segment starting at each joined node: tilted by the strips' slope there, which
+    # moves the bolt's axis sideways by t times that slope (here 1.3e-6 m)
+    assert gap[2] == pytest.approx(0.004, rel=1e-3) and np.abs(gap[:2]).max() < 1e-3 * 0.004
+    assert clearance(joined, sup, state)["gap"] > -1e-9  # nothing interpenetrates beyond the bolt's reach
+
+
+def test_face_links_gradient_and_hessian_by_differences():
+    from physics.terms.face_links import FaceLinks
+
+    model, a, c = _crossed_strips(gap=0.004)
+    pairs = np.array([[a[10], c[10]], [a[4], c[13]]])
+    edges, offsets = model.face_joins(pairs)
+    joined, idx = model.with_links(pairs, edges=edges, offsets=offsets)
+    term = FaceLinks(joined, idx)
+    n = joined.node_count
+    X = np.vstack([joined.node_position0, joined.edge_director0])
+    system = System(joined, Supports.free(joined), Loads.none(joined))
+    rng = np.random.default_rng(3)
+    mask = np.ones(X.shape, bool)
+    mask[n:, 1:] = False
+    free = mask.reshape(-1)
+    X = system.advance(X, free, rng.normal(scale=1e-3, size=int(free.sum())))
+    g, (r, cc, v), _ = term.derivatives(X)
+    h = 1e-7
+    worst = 0.0
+    for k in np.flatnonzero(free):
+        step = np.zeros(free.size)
+        step[k] = h
+        xp, xm = system.advance(X, free, step[free]), system.advance(X, free, -step[free])
+        worst = max(worst, abs((term.energy(xp) - term.energy(xm)) / (2 * h) - g[k]))
+    assert worst < 1e-6 * np.abs(g).max()
+    # where the face points meet, the Gauss-Newton Hessian J^T k J is the exact one
+    H = sp.coo_matrix((v, (r, cc)), shape=(X.size, X.size)).tocsr()
+    assert (abs(H - H.T) > 1e-9 * abs(H).max()).nnz == 0
+    w = np.linalg.eigvalsh(H.toarray()[np.ix_(free, free)])
+    assert w.min() > -1e-9 * w.max()
