@@ -251,7 +251,11 @@ def _full_savefig(mp):
 def _full_gif(mp):
     import matplotlib.animation
 
-    mp.setattr(matplotlib.animation.Animation, "save", _enospc_after(_partial))
+    def finish(self):  # the frames are drawn; writing the GIF finds the disk full
+        _partial(self.outfile)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    mp.setattr(matplotlib.animation.PillowWriter, "finish", finish)
 
 
 def _full_html(mp):
