@@ -454,6 +454,15 @@ def barrier(g: np.ndarray, g_hat: np.ndarray, kappa: float, order: int = 0) -> n
     return np.where(g >= g_hat, 0.0, out)
 
 
+def _relative_motion(D: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """(p,) the largest relative displacement of a point of segment i and a point of segment j when their ends
+    move by D (s, 2, 3): the rate at which their distance can change along the path (the largest of the four
+    end pairs, by convexity). Segments that move together keep their distance whatever their motion."""
+    a, b = D[i], D[j]
+    diff = a[:, :, None, :] - b[:, None, :, :]
+    return np.sqrt(np.einsum("pabk,pabk->pab", diff, diff).reshape(-1, 4).max(axis=1))
+
+
 def _maybe_within(ends: np.ndarray, pairs: np.ndarray, reach: np.ndarray) -> np.ndarray:
     """(p,) bool: the segments of a pair may lie within reach_i + reach_j of each other. A cheap bound: two
     segments are no closer than their midpoints' distance less their half lengths."""
@@ -543,6 +552,8 @@ class Contact:
         self._lists: list[tuple[np.ndarray, np.ndarray, float]] = []
         self.list_skin = self.skin
         """The skin of the neighbour list last returned by ``_neighbours``."""
+        self.list_floor = -np.inf
+        """[m] a lower bound of every gap of that list's pairs at the ends it was last asked for."""
 
     # ------------------------------------------------------------ pairs
     def _candidates(self, ends: np.ndarray, reach: np.ndarray) -> np.ndarray:
@@ -633,24 +644,39 @@ class Contact:
     def _neighbours(self, ends: np.ndarray) -> np.ndarray:
         """The candidate segment pairs for gaps below the activation distance: the neighbour list, rebuilt
         when a segment end has moved more than a quarter of its skin since it was built."""
-        for k, (ref, pairs, skin) in enumerate(self._lists):
+        nearest = np.inf
+        for k, (ref, pairs, skin, gmin) in enumerate(self._lists):
             d = ends - ref
-            if float(np.einsum("ijk,ijk->ij", d, d).max(initial=0.0)) <= (0.25 * skin) ** 2:
+            moved2 = float(np.einsum("ijk,ijk->ij", d, d).max(initial=0.0))
+            nearest = min(nearest, moved2)
+            if moved2 <= (0.25 * skin) ** 2:
                 if k:
                     self._lists.insert(0, self._lists.pop(k))
                 self.list_skin = skin
+                # no listed pair can have closed its gap below this (each end moved at most sqrt(moved2))
+                self.list_floor = gmin - 2.0 * np.sqrt(moved2)
                 return pairs
         r = self.bodies.segment_radius
+        lo, hi = ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
+        largest = max(0.25 * float(np.linalg.norm(hi - lo)), self.skin_min)
+        if np.isfinite(nearest):
+            # the bodies move further than the lists reach between evaluations: a wider skin (a longer list
+            # costs little while its pairs stay apart: see list_floor)
+            self.skin = min(max(self.skin, 8.0 * np.sqrt(nearest)), largest)
         pairs = self._candidates(ends, r + self.g_hat_rel * 2 * r + 0.5 * self.skin)
-        self._lists.insert(0, (ends.copy(), pairs, self.skin))
+        gmin = np.inf
+        if pairs.size:
+            i, j = pairs[:, 0], pairs[:, 1]
+            gmin = float((segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])[0] - r[i] - r[j]).min())
+        self._lists.insert(0, (ends.copy(), pairs, self.skin, gmin))
         del self._lists[4:]
         self.list_skin = self.skin
+        self.list_floor = gmin
         # the next list: a wider skin while nothing is near (fewer rebuilds as the bodies move), a narrower
         # one when the list grows long
         if not pairs.size:
-            lo, hi = ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
-            self.skin = min(2.0 * self.skin, max(0.25 * float(np.linalg.norm(hi - lo)), self.skin_min))
-        elif pairs.shape[0] > 4 * self.bodies.segment_count:
+            self.skin = min(2.0 * self.skin, largest)
+        elif pairs.shape[0] > 16 * self.bodies.segment_count:
             self.skin = max(0.5 * self.skin, self.skin_min)
         return pairs
 
@@ -658,7 +684,12 @@ class Contact:
         b = self.bodies
         r = b.segment_radius
         g_hat_seg = self.g_hat_rel * 2 * r
-        cand = self._neighbours(ends) if extra == 0.0 else self._candidates(ends, r + g_hat_seg + extra)
+        if extra == 0.0:
+            cand = self._neighbours(ends)
+            if cand.size and self.list_floor > 2.0 * self.g_hat_rel * self.r_max:
+                cand = cand[:0]  # every listed pair is still further apart than any activation distance
+        else:
+            cand = self._candidates(ends, r + g_hat_seg + extra)
         if cand.size:
             cand = cand[_maybe_within(ends, cand, r + g_hat_seg + 0.5 * extra)]
         if cand.size:
@@ -910,7 +941,7 @@ class Contact:
             return 1.0
         r = b.segment_radius
         big = float(move.max())
-        if self._free_path(V0, big):
+        if self._free_path(V0, big, D):
             return 1.0
         alpha = 1.0
         self._neighbours(V0)
@@ -921,7 +952,7 @@ class Contact:
             cand = self._candidates(np.concatenate([V0, V1], axis=1), r + self.g_hat_rel * 2 * r)
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]
-            lp = move[i] + move[j]
+            lp = _relative_motion(D, i, j)
             rs = r[i] + r[j]
 
             def gap_at(t, sel):
@@ -948,7 +979,7 @@ class Contact:
                 alpha = min(alpha, _accd(vgap, lp[near], keep, near.size))
         return alpha
 
-    def _free_path(self, V0: np.ndarray, big: float) -> bool:
+    def _free_path(self, V0: np.ndarray, big: float, D: np.ndarray | None = None) -> bool:
         """Whether no segment end moving at most ``big`` from ends V0 can close any gap below a tenth of
         itself. A pair outside the neighbour list valid at V0 is more than half a skin apart (the list holds
         every pair within a skin of its reference, which lies within a quarter skin of V0), and a step
@@ -958,13 +989,16 @@ class Contact:
         cand = self._neighbours(V0)
         if big >= 0.2 * self.list_skin:
             return False
+        if cand.size and self.list_floor * 0.9 > 2 * big:
+            cand = cand[:0]
         if cand.size:
             # pairs whose gap surely exceeds what the step can close need no distance
             cand = cand[_maybe_within(V0, cand, r + 1.2 * big)]
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]
             dist, *_ = segment_distance(V0[i, 0], V0[i, 1], V0[j, 0], V0[j, 1])
-            if float((dist - r[i] - r[j]).min()) * 0.9 <= 2 * big:
+            closing = _relative_motion(D, i, j) if D is not None else 2 * big
+            if np.any((dist - r[i] - r[j]) * 0.9 <= closing):
                 return False
         if self.obstacles:
             p = V0[b.vertex_segment, b.vertex_end]
