@@ -288,6 +288,59 @@ class Loads:
 
     force: np.ndarray
     gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    moment_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """(k,) rod end nodes carrying a moment (physics.terms.moments: a couple on the end segment that
+    turns with it)."""
+    moment_rods: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """(k,) the rod of each moment's end node."""
+    moment: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    """(k, 3) [N m] the moments."""
+
+    @property
+    def moment_count(self) -> int:
+        return int(self.moment_nodes.shape[0])
+
+    def with_moment(self, model: Model, nodes, moment, mode: str = "add", x: np.ndarray | None = None) -> "Loads":
+        """Moments [N m] at rod end nodes: mode "add", "set" or "remove" as ``with_force``.
+
+        Only bending moments: a moment is applied as a couple on the end segment, which carries no torque,
+        so a moment with a component along the end segment (at coordinates ``x``, default as built) beyond
+        1e-9 of its size is refused; so is a node that is not the end of an open rod."""
+        nodes = np.atleast_1d(np.asarray(nodes, np.int64))
+        M = np.broadcast_to(np.asarray(moment, float), (nodes.size, 3)) if mode != "remove" else np.zeros((nodes.size, 3))
+        if mode not in ("add", "set", "remove"):
+            raise ValueError(f"unknown load mode {mode!r}; use 'add', 'set' or 'remove'")
+        try:
+            ends = model.rod_ends(nodes)
+        except ValueError:
+            bad = [int(i) for i in nodes if i not in set(np.concatenate([[r[0], r[-1]] for r in model.rod_node_list
+                                                                          if len(r) >= 2]).tolist())]
+            raise ValueError(f"node {bad[0] if bad else int(nodes[0])} is not the end of an open rod: a moment is "
+                             f"applied as a couple on a rod's end segment (a node inside a rod or a bar has no "
+                             f"rotation to load)") from None
+        pos = model.node_position0 if x is None else np.asarray(x, float)
+        t = pos[ends["neighbour"]] - pos[nodes]
+        t /= np.linalg.norm(t, axis=1, keepdims=True)
+        along = np.abs(np.einsum("ij,ij->i", M, t))
+        if np.any(along > 1e-9 * np.linalg.norm(M, axis=1)):
+            k = int(np.argmax(along))
+            raise ValueError(f"node {int(nodes[k])}: the moment has a component of {along[k]:.4g} N m along the rod "
+                             f"end (a torque); only bending moments, normal to the end segment, are carried")
+        keys = list(self.moment_nodes.tolist())
+        Mout = [row.copy() for row in self.moment]
+        rods = list(self.moment_rods.tolist())
+        for node, rod, m in zip(nodes.tolist(), ends["rod"].tolist(), M):  # a few moments: build time
+            if node in keys:
+                i = keys.index(node)
+                Mout[i] = Mout[i] + m if mode == "add" else m.copy()
+            else:
+                keys.append(node)
+                rods.append(rod)
+                Mout.append(m.copy())
+        keep = [i for i, m in enumerate(Mout) if np.any(m != 0)]
+        return replace(self, moment_nodes=np.asarray([keys[i] for i in keep], np.int64),
+                       moment_rods=np.asarray([rods[i] for i in keep], np.int64),
+                       moment=np.asarray([Mout[i] for i in keep], float).reshape(-1, 3))
 
     @classmethod
     def none(cls, model: Model) -> "Loads":
@@ -317,7 +370,30 @@ class Loads:
 
     @property
     def is_zero(self) -> bool:
-        return not (np.any(self.force) or np.any(self.gravity))
+        return not (np.any(self.force) or np.any(self.gravity) or np.any(self.moment))
+
+    def without_moments(self, nodes) -> "Loads":
+        """These loads without the moments at ``nodes``."""
+        keep = ~np.isin(self.moment_nodes, np.atleast_1d(np.asarray(nodes, np.int64)))
+        return replace(self, moment_nodes=self.moment_nodes[keep], moment_rods=self.moment_rods[keep],
+                       moment=self.moment[keep])
+
+    def scaled_moments(self, before: "Loads", s: float) -> "Loads":
+        """These loads with their moments a fraction ``s`` of the way from those of ``before`` (an
+        incremental load)."""
+        nodes = np.union1d(self.moment_nodes, before.moment_nodes)
+        if not nodes.size:
+            return self
+        def table(L):
+            out = np.zeros((nodes.size, 3))
+            out[np.searchsorted(nodes, L.moment_nodes)] = L.moment
+            return out
+        rods = np.zeros(nodes.size, np.int64)
+        rods[np.searchsorted(nodes, before.moment_nodes)] = before.moment_rods
+        rods[np.searchsorted(nodes, self.moment_nodes)] = self.moment_rods
+        M = table(before) + s * (table(self) - table(before))
+        keep = np.any(M != 0, axis=1)
+        return replace(self, moment_nodes=nodes[keep], moment_rods=rods[keep], moment=M[keep])
 
 
 @dataclass(frozen=True, eq=False)

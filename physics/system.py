@@ -351,6 +351,12 @@ class System:
             self.guides = PlaneGuides(supports.guide_nodes, supports.guide_normal, supports.guide_point,
                                       supports.guide_stiffness)
             terms.append(self.guides)
+        self.moments = None
+        if getattr(loads, "moment_count", 0):  # moments at rod ends (physics.terms.moments)
+            from .terms.moments import end_moments
+
+            self.moments = end_moments(model, loads.moment_nodes, loads.moment_rods, loads.moment)
+            terms.append(self.moments)
         self.terms = terms
         self.f_ext = loads.external(model)
         if rows > n:
@@ -470,7 +476,8 @@ class System:
         if last is not None and last[0] is dof_index:
             return last[1]
         key = (self.supports.clamp_nodes.tobytes(), self.supports.guide_nodes.tobytes(),
-               self.supports.fork_nodes.tobytes(), dof_index.tobytes())
+               self.supports.fork_nodes.tobytes(), dof_index.tobytes(),
+               self.moments.nodes.tobytes() if self.moments is not None else b"")
         pat = self._patterns.get(key)
         if pat is None:
             pat = self._patterns[key] = self._build_pattern(dof_index)

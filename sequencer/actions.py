@@ -435,7 +435,7 @@ class SelfWeight(Action):
 
 
 class Load(Action):
-    """Point forces on nodes [N per node]: add to, set, or remove the forces there.
+    """Point forces on nodes [N per node], and moments at rod ends [N m]: add to, set, or remove them.
 
     ```yaml
     - action: load
@@ -444,7 +444,15 @@ class Load(Action):
       mode: add                # add (default) | set | remove (force not needed)
       increments: 1            # optional: apply the change in this many solved increments
       name: crown-load         # optional, for a later remove
+    - action: load
+      nodes: beam.end          # rod ends only
+      moment: [0, -8.29, 0]    # [N m] a bending moment, normal to the end segment
     ```
+
+    A moment acts as a couple on the rod's end segment that turns with it (``physics.terms.moments``):
+    a bending moment about the same axis all the way, so an end moment of ``2 pi E I / L`` rolls a
+    cantilever into a full circle. Only rod ends carry moments (a node inside a rod has no rotation to
+    load) and only bending ones (a component along the end segment, a torque, is refused).
 
     With ``increments`` the change is applied in that many equal steps, each
     solved and recorded, so a load-displacement path is traced; the runner
@@ -456,21 +464,33 @@ class Load(Action):
     incremental: ClassVar[bool] = True
     nodes: Selector
     force: Vec3 | None = None
+    moment: Vec3 | None = None
+    """[N m] a bending moment at each selected rod end (see above)."""
     mode: Literal["add", "set", "remove"] = "add"
     increments: Annotated[int, Field(ge=1, le=10_000)] = 1
     name: Name | None = None
 
     @model_validator(mode="after")
     def _force(self):
-        if self.mode != "remove" and self.force is None:
-            raise ValueError(f"mode {self.mode!r} needs a force [fx, fy, fz]")
+        if self.mode != "remove" and self.force is None and self.moment is None:
+            raise ValueError(f"mode {self.mode!r} needs a force [fx, fy, fz] or a moment [mx, my, mz]")
         return self
 
     def apply(self, ctx: Context, s: float) -> Context:
         n = ctx.resolver.nodes(self.nodes, "nodes")
-        loads = ctx.loads.with_force(n, self.force if self.force is not None else 0.0, self.mode)
+        loads = ctx.loads
+        if self.force is not None or self.mode == "remove":
+            loads = loads.with_force(n, self.force if self.force is not None else 0.0, self.mode)
+        if self.moment is not None:
+            try:
+                loads = loads.with_moment(ctx.model, n, self.moment, self.mode, ctx.position)
+            except ValueError as e:
+                raise FieldError("moment", str(e)) from None
+        elif self.mode == "remove":
+            loads = loads.without_moments(n)
         if s < 1.0:  # part of the way from the loads before to the loads after
             loads = replace(loads, force=ctx.loads.force + s * (loads.force - ctx.loads.force))
+            loads = loads.scaled_moments(ctx.loads, s)
         return replace(ctx, loads=loads).with_entity(self.name, Entity("load", nodes=n))
 
 
@@ -860,7 +880,7 @@ class Remove(Action):
             elif ent.kind == "support":
                 ctx = replace(ctx, supports=ctx.supports.release(ent.nodes, ent.axes))
             elif ent.kind == "load":
-                ctx = replace(ctx, loads=ctx.loads.with_force(ent.nodes, 0.0, "remove"))
+                ctx = replace(ctx, loads=ctx.loads.with_force(ent.nodes, 0.0, "remove").without_moments(ent.nodes))
             ctx = replace(ctx, entities={k: v for k, v in ctx.entities.items() if k != name})
         return ctx
 

@@ -200,7 +200,8 @@ def _frame_forces(stage: Stage, ctx0: Context, index: int, increments: int, rec:
 
 
 def _loads_equal(a: Loads, b: Loads) -> bool:
-    return np.array_equal(a.force, b.force) and np.array_equal(a.gravity, b.gravity)
+    return (np.array_equal(a.force, b.force) and np.array_equal(a.gravity, b.gravity)
+            and np.array_equal(a.moment_nodes, b.moment_nodes) and np.array_equal(a.moment, b.moment))
 
 
 def _bounds_failure(label: str, got: float, exp) -> str | None:
@@ -460,8 +461,10 @@ def _snap_through(before: Context, after: Context, start: State, end: State) -> 
     """
     if (before.model is not after.model or not np.array_equal(before.supports.target, after.supports.target)
             or not np.array_equal(before.supports.fixed, after.supports.fixed)
-            or _loads_equal(before.loads, after.loads)):
-        return ""
+            or _loads_equal(before.loads, after.loads)
+            or not (np.array_equal(before.loads.moment_nodes, after.loads.moment_nodes)
+                    and np.array_equal(before.loads.moment, after.loads.moment))):
+        return ""  # (moments: their linear response is not computed; limit points are found by the inertia)
     x0, x1 = start.position, end.position
     span = float(np.ptp(x0, axis=0).max()) or 1.0
     jump = float(np.abs(x1 - x0).max())

@@ -34,7 +34,7 @@ Layout::
                             torque), frames/director (F,t,3), supports/clamp_normal (c,3), supports/fork_nodes:
                             only for models with framed rods (older files lack them and stay readable)
         supports/fixed (n,3), supports/target (n,3) [m], supports/clamp_nodes (c,2), supports/clamp_tangent (c,3)
-        loads/force (n,3) [N], loads/gravity (3,) [m/s2]
+        loads/force (n,3) [N], loads/gravity (3,) [m/s2], loads/moment_nodes (k,), loads/moment (k,3) [N m] (if any)
         model/bar_nodes, bar_rest_length, bar_active, bar_tension_only, link_nodes, link_active  (as in the stage)
         model/joint_nodes (k,4) (A, B, B2, C of each rigid frame joint, in final/joint_* order), if any
 
@@ -465,6 +465,9 @@ class RunWriter:
         lo = g.create_group("loads")
         _ds(lo, "force", r.loads.force)
         _ds(lo, "gravity", r.loads.gravity)
+        if getattr(r.loads, "moment_count", 0):  # moments at rod ends [N m] (physics.terms.moments)
+            _ds(lo, "moment_nodes", r.loads.moment_nodes)
+            _ds(lo, "moment", r.loads.moment)
         m = g.create_group("model")
         for k in ("bar_nodes", "bar_rest_length", "bar_active", "bar_tension_only", "link_nodes", "link_active",
                   "node_mass"):

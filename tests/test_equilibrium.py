@@ -251,3 +251,49 @@ def test_a_sliding_clamp_keeps_its_tangent():
     sup = Supports.free(model).clamps(model, [rod[0], rod[-1]]).release(rod[-1], "x")
     assert sup.clamp_count == 2 and not sup.fixed[rod[-1], 0] and sup.fixed[rod[-1], 1:].all()
     assert sup.release(rod[-1]).clamp_count == 1  # all axes: the clamp goes
+
+
+# ------------------------------------------------------------------ moments
+def roll_scenario(moment: str, node: str = "rod.end", increments: int = 8) -> str:
+    # a slender rod (d = 2 mm): the isotropic bending vector compresses a bent rod by E I kappa^2 (its
+    # energy is that of x'', not of the curvature), which shortens the stout 10 mm rod's circle by 2.5e-4 L
+    return rod_scenario(f"""  - name: clamp
+    actions:
+      - {{action: clamp, nodes: rod.start}}
+  - name: roll
+    actions:
+      - {{action: load, nodes: {node}, moment: {moment}, increments: {increments}}}
+""", segments=100).replace("d: 0.01}", "d: 0.002}").replace("solver:", "contact: {enabled: false}   # the tip meets the root\nsolver:")
+
+
+def test_an_end_moment_of_2_pi_EI_over_L_rolls_a_cantilever_into_a_circle(tmp_path):
+    EI = 2.1e11 * np.pi * 0.002 ** 4 / 64
+    res = run_text(tmp_path, roll_scenario(f"[0, {-2 * np.pi * EI!r}, 0]"))
+    assert res.ok, res.message
+    r = res.stages[1]
+    x = r.final_positions
+    assert np.linalg.norm(x[-1] - x[0]) < 1e-3  # L = 1 m: the tip is back at the root (7.5e-4 measured)
+    # a circle of radius L / (2 pi) through the root, centre above it
+    centre = np.array([0, 0, 1 / (2 * np.pi)])
+    assert np.abs(np.linalg.norm(x - centre, axis=1) - 1 / (2 * np.pi)).max() < 1e-3
+    assert r.stability == "stable"
+
+
+def test_a_small_end_moment_bends_a_cantilever_like_beam_theory(tmp_path):
+    EI = 2.1e11 * np.pi * 0.002 ** 4 / 64
+    M = 1e-3 * EI  # tip rotation 1e-3 rad
+    res = run_text(tmp_path, roll_scenario(f"[0, {-M!r}, 0]", increments=1))
+    tip = res.stages[1].final_positions[-1]
+    assert tip[2] == pytest.approx(M / EI / 2, rel=1e-4)  # M L^2 / (2 EI)
+
+
+@pytest.mark.parametrize("node, moment, words", [
+    ("rod.mid", "[0, 1, 0]", "is not the end of an open rod"),
+    ("rod.end", "[1, 1, 0]", "along the rod end (a torque)"),
+])
+def test_moments_only_at_rod_ends_and_only_bending(tmp_path, capsys, node, moment, words):
+    path = tmp_path / "m.yaml"
+    path.write_text(roll_scenario(moment, node=node))
+    assert run_scenario_main([str(path), "-o", str(tmp_path / "m.h5"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "moment" in err

@@ -221,6 +221,8 @@ def planar_axis(model: Model, supports: Supports, loads: Loads, x: np.ndarray) -
             continue
         if np.any(loads.force[:, k]) or loads.gravity[k] != 0:
             continue
+        if getattr(loads, "moment_count", 0) and np.any(np.delete(loads.moment, k, axis=1)):
+            continue  # a moment about an axis in the plane turns the structure out of it
         if supports.clamp_count and np.any(supports.clamp_tangent[:, k]):
             continue
         return k
@@ -268,6 +270,10 @@ def planar_parts(model: Model, supports: Supports, loads: Loads, x: np.ndarray) 
         tangents = supports.clamp_tangent[clamp_part == c] if clamp_part.size else np.zeros((0, 3))
         if tangents.size and np.any(np.abs(tangents @ normal) > 1e-9):
             continue
+        if getattr(loads, "moment_count", 0):  # a moment must be about the normal to keep the part planar
+            M = loads.moment[np.isin(loads.moment_nodes, nodes)]
+            if np.any(np.linalg.norm(M - np.outer(M @ normal, normal), axis=1) > 1e-12 * np.abs(M).max(initial=0)):
+                continue
         out.append((nodes, normal, centre))
     return out
 
