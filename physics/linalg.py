@@ -10,6 +10,12 @@ Backends:
   reducing ordering; tens of times faster than SuperLU on gridshell-sized
   systems. Optional: ``pip install '.[fast]'`` after the SuiteSparse headers
   (Debian: ``apt-get install libsuitesparse-dev``).
+- "qdldl": LDL^T of OSQP's QDLDL (pip package ``qdldl``, a core dependency with
+  wheels for every common platform) with an AMD ordering, for mid-size systems:
+  the ordering and symbolic analysis once per pattern, then only the numeric
+  factorisation per matrix; positive definite when every pivot of D is
+  positive (Sylvester). On the pavilion's Newton systems (19,920 unknowns,
+  360,000 nonzeros) 2-6 ms a factorisation against SuperLU's 22-39 ms.
 - "superlu": scipy's SuperLU in symmetric mode (diagonal pivots only, MMD
   ordering on A + A^T); by Sylvester's law of inertia the signs of U's
   diagonal count the negative eigenvalues. Always available.
@@ -20,8 +26,9 @@ Backends:
   systems (benchmarks/linear_solvers.py), but about 700 MB of MKL and x86
   only. Optional: ``pip install '.[pardiso]'``.
 - "auto": for systems above ``CHOLMOD_ABOVE`` unknowns pardiso when it is
-  installed, else cholmod when installed, else superlu; small systems (every bundled scenario) then give
-  the same bytes with or without the optional backend.
+  installed, else cholmod when installed, else superlu; mid-size systems (above ``QDLDL_ABOVE``: the
+  pavilion) qdldl (superlu if it is missing); small ones (every other bundled scenario) superlu, as
+  before: the same bytes with or without any of them, and either takes well under a millisecond there.
 
 Matrices in the form ``SymmetricPattern.matrix`` makes (the Newton Hessian,
 ``physics.system``) are recognised by the identity of their index arrays: no
@@ -58,6 +65,11 @@ try:  # optional
     from sksparse.cholmod import cholesky as _cholmod_cholesky
 except ImportError:  # pragma: no cover - depends on the machine
     _cholmod_cholesky = None
+
+try:  # a core dependency; SuperLU stands in where its wheel is missing
+    import qdldl as _qdldl
+except ImportError:  # pragma: no cover - depends on the machine
+    _qdldl = None
 
 # MKL's runtime library (mkl_rt), loaded on first use of PARDISO: small scenes, solved by SuperLU, never load it
 _MKL = None
@@ -148,12 +160,17 @@ _SYMBOLIC: dict = {}
 
 Solve = Callable[[np.ndarray], np.ndarray]
 
-BACKENDS = ("auto", "pardiso", "cholmod", "superlu")
+BACKENDS = ("auto", "pardiso", "cholmod", "qdldl", "superlu")
 CHOLMOD_ABOVE = 20_000
+QDLDL_ABOVE = 2_000
 
 
 def has_cholmod() -> bool:
     return _cholmod_cholesky is not None
+
+
+def has_qdldl() -> bool:
+    return _qdldl is not None
 
 
 @functools.lru_cache(maxsize=1)
@@ -327,11 +344,13 @@ def resolve_backend(name: str, size: int = 0) -> str:
         raise ValueError(f"unknown linear solver {name!r}; choose from {list(BACKENDS)}")
     if name == "auto":
         if size <= CHOLMOD_ABOVE:
-            return "superlu"
+            return "qdldl" if size > QDLDL_ABOVE and has_qdldl() else "superlu"
         return "pardiso" if has_pardiso() else "cholmod" if has_cholmod() else "superlu"
     if name == "cholmod" and not has_cholmod():
         raise ValueError("linear solver 'cholmod' needs scikit-sparse: pip install '.[fast]' "
                          "(after apt-get install libsuitesparse-dev)")
+    if name == "qdldl" and not has_qdldl():
+        raise ValueError("linear solver 'qdldl' needs the qdldl package: pip install qdldl")
     if name == "pardiso" and not has_pardiso():
         raise ValueError("linear solver 'pardiso' needs pypardiso (MKL, x86 only): pip install '.[pardiso]'")
     return name
@@ -513,6 +532,82 @@ class _Cholmod:
         return solve
 
 
+class _Qdldl:
+    """One QDLDL factor per pattern: the AMD ordering and symbolic analysis once, every numeric
+    factorisation in place (``Solver.update``).
+
+    QDLDL takes the upper triangle in compressed columns: for a symmetric pattern in CSC with sorted rows,
+    the entries with row <= column, gathered by ``take`` (made once). Positive definite means every pivot
+    of D positive and finite. As for CHOLMOD, the factor holds one matrix at a time: a solver whose matrix
+    is no longer the one factored refactors it first, so every returned solver stays valid.
+    """
+
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray):
+        self.lock = threading.Lock()
+        n = self.n = indptr.size - 1
+        col = np.repeat(np.arange(n, dtype=np.int32), np.diff(indptr))
+        self.take = np.flatnonzero(indices <= col)
+        counts = np.bincount(col[self.take], minlength=n)
+        self.indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+        self.indices = np.ascontiguousarray(indices[self.take], dtype=np.int32)
+        # every diagonal entry stored (the last of each upper column): what QDLDL's pivots need
+        self.usable = bool(np.all(counts > 0) and np.array_equal(self.indices[self.indptr[1:] - 1], np.arange(n)))
+        self.solver = None
+        self.current = None
+
+    def factor(self, data: np.ndarray) -> bool:
+        """Factor the matrix with CSC values ``data`` (LDL^T); False when it is not positive definite."""
+        self.current = None
+        U = sp.csc_matrix((data[self.take], self.indices, self.indptr), shape=(self.n, self.n), copy=False)
+        try:
+            if self.solver is None:
+                self.solver = _qdldl.Solver(U, upper=True)
+            else:
+                self.solver.update(U, upper=True)
+        except (ValueError, RuntimeError):  # a zero pivot
+            self.solver = None
+            return False
+        d = self.solver.factors()[1]
+        if not (np.all(np.isfinite(d)) and np.all(d > 0)):
+            return False
+        self.current = data
+        return True
+
+    def solver_for(self, data: np.ndarray) -> Solve:
+        def solve(b: np.ndarray) -> np.ndarray:
+            with self.lock:
+                if self.current is not data and not self.factor(data):  # pragma: no cover - was definite
+                    raise RuntimeError("QDLDL: refactorisation failed")
+                return self.solver.solve(np.ascontiguousarray(b, dtype=np.float64))
+        return solve
+
+
+_QDLDL: dict = {}
+
+
+def _factor_qdldl(A: sp.spmatrix) -> Solve | None | bool:
+    """QDLDL solver, None if not positive definite, False if the pattern does not suit it."""
+    key = known_pattern(A)
+    if key is None:
+        A = sp.csc_matrix(A)
+        if not A.has_canonical_format:  # sorted rows, no duplicates (on a copy: A may be the caller's)
+            A = A.copy()
+            A.sum_duplicates()
+        key = (A.shape[0], A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
+    h = _QDLDL.get(key)
+    if h is None:
+        if len(_QDLDL) > 8:
+            _QDLDL.clear()
+        h = _QDLDL[key] = _Qdldl(A.indptr, A.indices)
+    if not h.usable:
+        return False
+    data = np.ascontiguousarray(A.data, dtype=np.float64)
+    with h.lock:
+        if not h.factor(data):
+            return None
+    return h.solver_for(data)
+
+
 _PARDISO: dict = {}
 
 
@@ -575,6 +670,10 @@ def factor_pd(A: sp.spmatrix, backend: str = "auto") -> Solve | None:
             if not h.factor(A):
                 return None
         return h.solver(A)
+    if backend == "qdldl":
+        out = _factor_qdldl(A)
+        if out is not False:
+            return out
     try:
         lu = splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                   options={"SymmetricMode": True})

@@ -158,7 +158,8 @@ def test_hessian_is_on_its_pattern_and_factors_without_conversion(case):
     A = sp.csc_matrix((data.copy(), H.indices.copy(), H.indptr.copy()), shape=H.shape)
     assert linalg.known_pattern(M) is pat and linalg.known_pattern(A) is None
     b = np.linspace(1.0, 2.0, H.shape[0])
-    backends = ["superlu"] + (["cholmod"] if linalg.has_cholmod() else []) + (
+    backends = ["superlu"] + (["qdldl"] if linalg.has_qdldl() else []) + (
+        ["cholmod"] if linalg.has_cholmod() else []) + (
         ["pardiso"] if linalg.has_pardiso() else [])
     for backend in backends:
         x_known, x_plain = linalg.factor_pd(M, backend)(b), linalg.factor_pd(A, backend)(b)

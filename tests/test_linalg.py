@@ -81,12 +81,14 @@ def test_closed_form_is_lazy_but_reachable():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
-@pytest.mark.parametrize("backend", ["pardiso", "cholmod", "superlu"])
+@pytest.mark.parametrize("backend", ["pardiso", "cholmod", "qdldl", "superlu"])
 def test_backends_refuse_indefinite_and_keep_earlier_solvers_valid(backend):
     if backend == "pardiso" and not linalg.has_pardiso():
         pytest.skip("PARDISO is not installed (pip install '.[pardiso]', x86 only)")
     if backend == "cholmod" and not linalg.has_cholmod():
         pytest.skip("CHOLMOD is not installed")
+    if backend == "qdldl" and not linalg.has_qdldl():
+        pytest.skip("qdldl is not installed (a core dependency: pip install qdldl)")
     n = 40
     lap = sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsr()
     b = np.random.default_rng(1).normal(size=n)
@@ -98,7 +100,21 @@ def test_backends_refuse_indefinite_and_keep_earlier_solvers_valid(backend):
     assert linalg.factor_pd(sp.diags(np.r_[np.ones(n - 1), -1e-9]).tocsr(), backend) is None
 
 
-def test_auto_keeps_superlu_for_small_systems():
-    assert linalg.resolve_backend("auto", linalg.CHOLMOD_ABOVE) == "superlu"
+def test_auto_takes_qdldl_for_mid_size_and_superlu_for_small_systems():
+    assert linalg.resolve_backend("auto", linalg.CHOLMOD_ABOVE) == ("qdldl" if linalg.has_qdldl() else "superlu")
+    assert linalg.resolve_backend("auto", linalg.QDLDL_ABOVE + 1) == ("qdldl" if linalg.has_qdldl() else "superlu")
+    assert linalg.resolve_backend("auto", linalg.QDLDL_ABOVE) == "superlu"
     big = linalg.resolve_backend("auto", linalg.CHOLMOD_ABOVE + 1)
     assert big == ("pardiso" if linalg.has_pardiso() else "cholmod" if linalg.has_cholmod() else "superlu")
+
+
+def test_qdldl_counts_a_zero_pivot_as_not_definite_and_recovers():
+    pytest.importorskip("qdldl")
+    n = 6
+    lap = sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsc()
+    singular = lap.copy()
+    singular.data[singular.indices == np.repeat(np.arange(n), np.diff(singular.indptr))] = [1, 2, 2, 2, 2, 1]
+    assert linalg.factor_pd(singular, "qdldl") is None  # the path Laplacian: one zero eigenvalue
+    b = np.arange(1.0, n + 1)
+    solve = linalg.factor_pd(lap, "qdldl")  # same pattern after the failure
+    np.testing.assert_allclose(lap @ solve(b), b, atol=1e-12)
