@@ -102,6 +102,20 @@ def test_hinge_gradient_and_hessian_match_finite_differences(ghost, sign):
         assert not np.any(g[~keep]) and not np.any(H[~keep]) and not np.any(H[:, ~keep])
 
 
+@pytest.mark.parametrize("ghost,sign", [(False, 1.0), (False, -1.0), (True, 1.0)])
+def test_one_pass_stress_hessian_is_the_per_strain_hessians_weighted(ghost, sign):
+    """element_hessian sums c_k (q_k - q_k0) Hessian(q_k) in one pass over weighted vectors; the
+    per-strain Hessians of ``_derivatives`` contracted with the stresses are the reference."""
+    for seed in range(6):
+        X, term = _element(ghost, sign, seed=seed)
+        term.rest = term.rest + np.array([[0.3, -0.4, 0.5]]) * (seed - 2)  # stresses of either sign
+        q, _, H = term._derivatives(X, hessian=True)
+        ref = np.einsum("ek,ekpq->epq", term.c * (q - term.rest), H)
+        _, _, W = term._derivatives(X, hessian=True, weighted=True)
+        assert np.abs(ref).max() > 0.1
+        assert np.abs(W - ref).max() < 1e-14 * np.abs(ref).max()
+
+
 def test_system_forces_and_hessian_of_a_bent_twisted_precurved_rod():
     """The whole system (axial, framed hinges, a framed clamp, a twist hold, a link) along ``advance``."""
     builder = ModelBuilder()

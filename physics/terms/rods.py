@@ -242,7 +242,11 @@ class FramedRods:
         return float(0.5 * np.sum(self.c * q * q))
 
     # ----------------------------------------------------------- derivatives
-    def _derivatives(self, X: np.ndarray, hessian: bool):
+    def _derivatives(self, X: np.ndarray, hessian: bool, weighted: bool = False):
+        """(q, grad, H): the strains (e, 3), their gradients (e, 3, 11) and, with ``hessian``, their
+        Hessians (e, 3, 11, 11); with ``weighted`` instead the one (e, 11, 11) matrix
+        ``sum_k c_k (q_k - q_k0) Hessian(q_k)`` (``_weighted``: one pass, no (e, 3, 11, 11) array).
+        The per-strain form is the reference the tests check the weighted one against."""
         te, tf, ne, nf, d1e, d1f = self._geometry(X)
         d2e, d2f = _cross(te, d1e), _cross(tf, d1f)
         chi = 1.0 + _dot(te, tf)
@@ -289,6 +293,8 @@ class FramedRods:
         I3 = _EYE[None]
         ee2, ff2, ef_ = ie * ie, jf * jf, ie * jf
         tto = _outer(tt, tt)
+        if weighted:
+            return q, grad, self._weighted(q, kb, te, tf, d1e, d1f, d2e, d2f, tt, tto, dt1, dt2, chi, ie, jf, live)
         H = np.zeros((e_cnt, 3, 11, 11))
 
         def edge_hessians(k, kk, dtk, dke, dkf, sgn):
@@ -374,16 +380,76 @@ class FramedRods:
         least-squares energy is then the better model, as for the bars
         (physics.terms.axial). Newton uses it while the residual is large.
         """
-        q, grad, H = self._derivatives(X, hessian=not gauss_newton)
+        q, grad, W = self._derivatives(X, hessian=not gauss_newton, weighted=True)
         # stacked matrix products, not three-operand einsums: numpy's einsum runs those as one naive loop
         # over every index (46 ms a call for the pavilion's 3,900 hinges, 90 % of a Newton iteration)
         out = np.matmul(grad.transpose(0, 2, 1), self.c[:, :, None] * grad)
         if not gauss_newton:
-            s = self.c * (q - self.rest)
-            out += np.einsum("ek,ekpq->epq", s, H)
+            out += W
         if self.split:  # the energy depends on e = B - A and f = C - B2 only: map the 11 dofs to the 14
             out = np.matmul(np.matmul(_SPLIT.T, out), _SPLIT)
         return out
+
+    def _weighted(self, q, kb, te, tf, d1e, d1f, d2e, d2f, tt, tto, dt1, dt2, chi, ie, jf, live) -> np.ndarray:
+        """(e, 11, 11) ``sum_k s_k Hessian(q_k)``, s = c (q - q0), in one pass.
+
+        Every (e, f) block of ``_derivatives``' per-strain Hessians is linear in the vectors it is built
+        from (``d~``, the directors, ``kb``), so the weighted sum is the same expressions with the
+        weighted vectors: ``kappa -> s1 kappa1 + s2 kappa2``, ``d~ -> s1 d~2 - s2 d~1``, the directors
+        ``s1 d2 - s2 d1`` and the twist's ``-s3 (t + t~)`` beside them; 9 outer products instead of 35.
+        """
+        s = self.c * (q - self.rest)
+        w0, w1, w2 = s[:, 0], s[:, 1], s[:, 2]
+        vec = lambda v: v[:, None]  # noqa: E731
+        mat = lambda v: v[:, None, None]  # noqa: E731
+        kap = w0 * q[:, 0] + w1 * q[:, 1]
+        Dt = vec(w0) * dt2 - vec(w1) * dt1
+        Av, Bv = _cross(tf, Dt), _cross(te, Dt)
+        De = vec(w0) * d2e - vec(w1) * d1e - vec(w2) * (te + tt)
+        Df = vec(w0) * d2f - vec(w1) * d1f - vec(w2) * (tf + tt)
+        ee2, ff2, ef_ = ie * ie, jf * jf, ie * jf
+        I3 = _EYE[None]
+        two_k = mat(2.0 * kap) * tto
+        Atto, Btto = _outer(Av, tt), _outer(Bv, tt)
+        kDe, kDf = _outer(kb, De), _outer(kb, Df)
+        Wee = (mat(ee2) * (two_k - Atto - np.swapaxes(Atto, 1, 2) + 0.25 * (kDe + np.swapaxes(kDe, 1, 2)))
+               - mat(kap / chi * ee2) * (I3 - _outer(te, te)))
+        Wff = (mat(ff2) * (two_k + Btto + np.swapaxes(Btto, 1, 2) + 0.25 * (kDf + np.swapaxes(kDf, 1, 2)))
+               - mat(kap / chi * ff2) * (I3 - _outer(tf, tf)))
+        Wef = (-mat(kap / chi * ef_) * (I3 + _outer(te, tf))
+               + mat(ef_) * (two_k - _outer(Av + vec(0.5 * w2) * kb, tt) + np.swapaxes(Btto, 1, 2)
+                             - _skew(Dt - vec(w2 / chi) * te)))
+        Wee *= mat(live)
+        Wef *= mat(live)
+        Wfe = np.swapaxes(Wef, 1, 2)
+        h = np.empty((s.shape[0], 11, 11))
+        h[:, 0:3, 0:3] = Wee
+        np.subtract(Wef, Wee, out=h[:, 0:3, 3:6])
+        np.negative(Wef, out=h[:, 0:3, 6:9])
+        np.subtract(Wfe, Wee, out=h[:, 3:6, 0:3])
+        h[:, 3:6, 3:6] = Wee - Wef - Wfe + Wff
+        np.subtract(Wef, Wff, out=h[:, 3:6, 6:9])
+        np.negative(Wfe, out=h[:, 6:9, 0:3])
+        np.subtract(Wfe, Wff, out=h[:, 6:9, 3:6])
+        h[:, 6:9, 6:9] = Wff
+        Le, Lf = self.lever[:, 0], self.lever[:, 1]
+        s0, s1 = s[:, 0], s[:, 1]
+        h[:, 9:11, 9:11] = 0.0
+        h[:, 9, 9] = (s1 * _dot(kb, d1e) - s0 * _dot(kb, d2e)) * 0.5 / Le**2
+        h[:, 10, 10] = (s1 * _dot(kb, d1f) - s0 * _dot(kb, d2f)) * 0.5 / Lf**2
+        # mixed edge-angle blocks: d/dtheta of the edge gradients, weighted (kappa1 with d1, kappa2 with d2)
+        ic = 1.0 / chi
+        for j, (d_a, d_b, L) in ((9, (d1e, d2e, Le)), (10, (d1f, d2f, Lf))):
+            de = s0[:, None] * d_a + s1[:, None] * d_b  # the weighted director: linear in what follows
+            kd = 0.5 * _dot(kb, de)[:, None] * tt
+            ge = live[:, None] * (ie[:, None] * (kd - _cross(tf, de) * ic[:, None]))
+            gf = jf[:, None] * (kd + _cross(te, de) * ic[:, None])
+            col = np.concatenate([-ge, ge - gf, gf], axis=1) / L[:, None]
+            h[:, 0:9, j] = col
+            h[:, j, 0:9] = col
+        h[:, 9, :] *= live[:, None]
+        h[:, :, 9] *= live[:, None]
+        return h
 
     def moments(self, X: np.ndarray) -> np.ndarray:
         """(e, 3) bending moments about d2 (weak) and d1 (strong) [N m], and the torque [N m]."""
