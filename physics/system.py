@@ -381,13 +381,32 @@ class System:
         self._assemblies: "weakref.WeakKeyDictionary[_Pattern, _Assembly]" = weakref.WeakKeyDictionary()
         self._last_pattern: tuple | None = None
         self._hessian_out: np.ndarray | None = None
+        self._energy_memo: tuple = (np.zeros(0), 0.0)  # (coordinates, internal energy) of the last call
 
     # ------------------------------------------------------------- evaluation
     def energy(self, x: np.ndarray) -> float:
         """Total potential energy [J]: strain energy minus the work of the external forces."""
-        return self.internal_energy(x) - float(np.vdot(self.f_ext, x))
+        # numpy's own sum of products, not BLAS (np.vdot): a multi-threaded BLAS splits a dot product of
+        # the pavilion's 75,000 coordinates over its threads, which on a busy 2-core machine waits
+        # milliseconds for them (10 ms a call measured against 0.02 ms here)
+        return self.internal_energy(x) - float(np.einsum("i,i->", self.f_ext.reshape(-1), np.reshape(x, -1)))
 
     def internal_energy(self, x: np.ndarray) -> float:
+        # the last point's value again, for the same coordinates bit for bit: Newton's next iteration
+        # starts from the point its line search accepted (whose energy it has just evaluated), and its
+        # energy tolerance evaluates the same point again; not with contact (whose barrier keeps state)
+        memo = self._energy_memo if self.contact is None else None
+        xa = np.asarray(x)
+        if memo is not None and xa.dtype == np.float64:
+            if memo[0].shape == xa.shape and np.array_equal(memo[0].view(np.int64),
+                                                             np.ascontiguousarray(xa).view(np.int64)):
+                return memo[1]
+            e = self._internal_energy(xa)
+            self._energy_memo = (xa.copy(), e)
+            return e
+        return self._internal_energy(x)
+
+    def _internal_energy(self, x: np.ndarray) -> float:
         e = self.framed.energy(x) if self.framed is not None else 0.0
         for t in self.extras:
             e += t.energy(np.asarray(x).reshape(-1, 3))

@@ -87,6 +87,28 @@ def test_the_model_has_every_term_kind(case):
     assert s.bending.linear is False  # curved: a changing term (a straight one: test_constant_bending_...)
 
 
+def test_energy_of_the_last_point_is_remembered_only_for_the_same_coordinates(case):
+    """Newton evaluates the point its line search accepted again: the value is remembered, bit for bit the
+    same coordinates only (a copy: a change in place is seen), never with contact."""
+    prob, X = case
+    s = prob.system
+    fresh = s._internal_energy(X)
+    assert s.internal_energy(X) == fresh
+    calls = []
+    real = s._internal_energy
+    s._internal_energy = lambda x: calls.append(1) or real(x)
+    try:
+        assert s.internal_energy(X.copy()) == fresh and not calls  # the same bits: remembered
+        Y = X.copy()
+        assert s.internal_energy(Y) == fresh
+        Y[3, 1] = np.nextafter(Y[3, 1], np.inf)  # one bit, in place
+        assert s.internal_energy(Y) == real(Y) and len(calls) == 1
+        assert s.energy(X) == fresh - float(np.einsum("i,i->", s.f_ext.reshape(-1), X.reshape(-1)))
+        assert len(calls) == 2
+    finally:
+        del s._internal_energy
+
+
 @pytest.mark.parametrize("geometric", ["exact", "tension", "none"])
 def test_hessian_equals_plain_assemblies(case, geometric):
     prob, X = case
