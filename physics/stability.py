@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import LinearOperator, eigsh, splu
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh, splu
 
 from .linalg import factor_pd
 
@@ -283,22 +283,26 @@ def check(system, prob, x: np.ndarray, residual_force: float = 0.0, backend: str
 
 
 # ------------------------------------------------------------ buckling
-def buckling_factors(H0: sp.spmatrix, H1: sp.spmatrix, k: int = 3, backend: str = "auto"):
-    """(factors (<= k,), modes (n, <= k)): the lowest load factors lambda > 0 at which
-    ``H0 + lambda (H1 - H0)`` becomes singular (the secant, or linear, buckling analysis), or None
-    when neither end is positive definite.
+def buckling_factors(H0: sp.spmatrix, H1: sp.spmatrix, dG: sp.spmatrix | None = None, k: int = 3,
+                     backend: str = "auto"):
+    """(factors (<= k,), modes (n, <= k)): the lowest load factors lambda > 0 at which the stiffness
+    ``H(lambda)`` of a change from a start (lambda = 0, Hessian H0) to an end (lambda = 1, H1) becomes
+    singular, or None when neither end is positive definite.
 
-    H0 and H1 are the free Hessians at the start and end of a change (a stage's loads, say): the
-    stiffness is taken to change linearly with the load factor, which is exact for the geometric
-    stiffness of a pre-buckling state that does not change shape (a straight column: ``K_0 + lambda K_G``).
+    ``H(lambda) = H1 + (lambda - 1) dG`` with dG the change of the geometric stiffness (the part of the
+    Hessian proportional to the members' forces) from start to end: the classical linear buckling
+    analysis ``K_0 + lambda K_G`` about the end's geometry, with the material stiffness of the end. Without
+    dG, ``H1 - H0`` (the secant form): the same for a pre-buckling state that does not change shape (a
+    straight column), but a structure that moves turns its axial stiffness E A / l with it, and that
+    change would swamp the geometric one.
     The pencil is solved about the end, which a checked stage reaches stable (H1 positive definite):
-    ``-(H1 - H0) phi = nu H1 phi`` with ``lambda = 1 + 1 / nu`` for the largest ``nu > 0``; about the
-    start when only that is positive definite (``lambda = 1 / mu``).
+    ``-dG phi = nu H1 phi``, ``lambda = 1 + 1 / nu`` for the largest ``nu > 0``; about the start
+    (``H0 + lambda dG``, ``lambda = 1 / mu``) when only that is positive definite.
     """
     n = H0.shape[0]
     if n == 0 or H0.shape != H1.shape:
         return None
-    dH = sp.csc_matrix(H1 - H0)
+    dH = sp.csc_matrix(H1 - H0) if dG is None else sp.csc_matrix(dG)
     base, solve = H1, factor_pd(H1, backend)
     if solve is None:
         base, solve = H0, factor_pd(H0, backend)
@@ -315,8 +319,13 @@ def buckling_factors(H0: sp.spmatrix, H1: sp.spmatrix, k: int = 3, backend: str 
     else:
         op = LinearOperator((n, n), matvec=lambda b: solve(np.asarray(b, float).reshape(-1)), dtype=float)
         v0 = 1.0 + 0.01 * np.cos(np.arange(n))
-        mu, V = eigsh(-dH, k=k, M=sp.csc_matrix(base), Minv=op, which="LA", v0=v0, tol=1e-12,
-                      maxiter=max(2000, 20 * n))
+        try:
+            mu, V = eigsh(-dH, k=k, M=sp.csc_matrix(base), Minv=op, which="LA", v0=v0, tol=1e-12,
+                          maxiter=max(2000, 20 * n))
+        except ArpackNoConvergence as e:  # keep what converged (none: no answer)
+            mu, V = e.eigenvalues, e.eigenvectors
+            if mu is None or not np.size(mu):
+                return None
         order = np.argsort(-mu)
         mu, V = mu[order], V[:, order]
     keep = mu > 0
@@ -326,14 +335,22 @@ def buckling_factors(H0: sp.spmatrix, H1: sp.spmatrix, k: int = 3, backend: str 
     return lam[order], V[:, order]
 
 
+def geometric_stiffness(system, x: np.ndarray, dof_index: np.ndarray) -> sp.spmatrix:
+    """The geometric part of the free Hessian at x: the exact Hessian minus its Gauss-Newton form (no
+    axial geometric stiffness, the framed rods' first-order terms only), linear in the members' forces."""
+    return system.hessian(x, dof_index).copy() - system.hessian(x, dof_index, "none").copy()
+
+
 def stage_buckling(system, prob, x0: np.ndarray, x1: np.ndarray, k: int = 3, backend: str = "auto"):
     """(factors, modes (k, rows, 3)) of the change from coordinates x0 to x1 on ``prob``'s free dofs
-    (see ``buckling_factors``); None when it cannot be computed."""
+    (``buckling_factors`` with the change of the geometric stiffness); None when it cannot be computed."""
     if np.shape(x0) != np.shape(x1):
         return None
-    H0 = system.hessian(np.asarray(x0, float), prob.dof_index).copy()
-    H1 = system.hessian(np.asarray(x1, float), prob.dof_index)
-    out = buckling_factors(H0, H1, k, backend)
+    x0, x1 = np.asarray(x0, float), np.asarray(x1, float)
+    dG = geometric_stiffness(system, x1, prob.dof_index) - geometric_stiffness(system, x0, prob.dof_index)
+    H0 = system.hessian(x0, prob.dof_index).copy()
+    H1 = system.hessian(x1, prob.dof_index).copy()
+    out = buckling_factors(H0, H1, dG, k, backend)
     if out is None:
         return None
     lam, V = out
@@ -356,3 +373,113 @@ def buckling(model, supports, loads, start, end, settings=None, k: int = 3):
     if prob.free_count == 0:
         return None
     return stage_buckling(prob.system, prob, x0, x1, k, getattr(settings, "linear_solver", "auto"))
+
+
+# ------------------------------------------------------------ limit points on a load path
+def _loads_at(loads0, loads1, s: float):
+    """Loads a fraction s of the way from loads0 to loads1 (forces, gravity and moments)."""
+    from dataclasses import replace
+
+    out = replace(loads1, force=loads0.force + s * (loads1.force - loads0.force),
+                  gravity=loads0.gravity + s * (loads1.gravity - loads0.gravity))
+    return out.scaled_moments(loads0, s) if (loads0.moment_count or loads1.moment_count) else out
+
+
+def _segment_stable(system, prob, xa: np.ndarray, xb: np.ndarray, backend: str,
+                    points=(0.25, 0.5, 0.75, 1.0)) -> bool:
+    """Whether the Hessian is positive definite at points of the straight segment from xa to xb: a
+    continuous step along a stable branch; a step that crossed a limit point (or left an unstable
+    branch) passes through states where it is not."""
+    for t in points:
+        x = system.project(xa + t * (xb - xa))
+        if factor_pd(system.hessian(x, prob.dof_index), backend) is None:
+            return False
+    return True
+
+
+@dataclass
+class LimitPoint:
+    """A limit point or bifurcation found on a load path between two equilibria.
+
+    factor: the fraction of the load change where it lies (the midpoint of ``bracket``).
+    bracket: (a, b) the last fraction solved on the stable branch and the first that left it.
+    kind: "limit point" (the branch folds back: the structure snaps to another equilibrium) or
+        "bifurcation" (the branch goes on unstable, another stable one branches off): told apart by the
+        critical mode, which does work on the load change at a limit point (|phi . df| > 1e-6 |df|) and
+        none at a bifurcation.
+    solves: Newton solves spent bisecting.
+    """
+
+    factor: float
+    bracket: tuple[float, float]
+    kind: str
+    solves: int
+
+
+def limit_point(model, supports, loads0, loads1, start, end, settings=None, tol: float = 1e-6,
+                max_solves: int = 60, max_iterations: int = 1500) -> LimitPoint | None:
+    """The limit point (or bifurcation) a load change from ``loads0`` to ``loads1`` crossed between the
+    stable equilibrium ``start`` and ``end`` (States), or None when the path stayed on one stable branch.
+
+    The test: the Hessian positive definite along the straight segment from start to end (four
+    factorisations), or, where it is not, a linear buckling factor of the change above 1. When neither, the load fraction where the stable branch ends is bisected: solve
+    (Newton) from the last state on the branch to the midpoint fraction; the step is on the branch when
+    the Hessian is positive definite along it, else the midpoint lies beyond. Down to ``tol`` of the load
+    change (about 20 solves of small steps for 1e-6). A solve that does not converge is retried with a
+    shorter step before its fraction counts as beyond the branch.
+    """
+    from dataclasses import replace
+
+    from .solvers.common import NewtonSettings, initial_position, prepare
+    from .solvers.newton import solve as newton
+    from .state import State
+
+    settings = settings if isinstance(settings, NewtonSettings) else NewtonSettings()
+    backend = settings.linear_solver
+    x0, x1 = initial_position(model, start), initial_position(model, end)
+    prob = prepare(model, supports, loads1, x0, settings)
+    system = prob.system
+    if prob.free_count == 0 or factor_pd(system.hessian(x0, prob.dof_index), backend) is None:
+        return None  # no stable branch to follow
+    if _segment_stable(system, prob, x0, x1, backend):
+        return None
+    # a straight segment between two equilibria shortens the members that turn (a chord is shorter than
+    # its arc), and the compression that puts into stiff bars can make the Hessian indefinite between two
+    # states of one stable branch; the linear buckling factor of the change says whether the stiffness
+    # stays positive past the end (a factor above 1), which a step across a limit point does not show
+    lin = stage_buckling(system, prob, x0, x1, 1, backend)
+    if lin is not None and lin[0].size and lin[0][0] > 1.0:
+        return None
+    quiet = replace(settings, observer=None, record_every=0, check_stability=False, max_escapes=0)
+    spent = 0  # Newton iterations of the bisection, at most ``max_iterations``: a coarser bracket beyond
+    a, xa, b = 0.0, x0, 1.0
+    solves = 0
+    frac = 0.5  # where in (a, b) the next fraction lies: halved towards a when a solve fails to converge
+    while b - a > tol and solves < max_solves and spent < max_iterations:
+        s = a + frac * (b - a)
+        la, ls = _loads_at(loads0, loads1, a), _loads_at(loads0, loads1, s)
+        n = model.node_count
+        st, rep = newton(model, supports, ls, State(position=xa[:n].copy(), director=xa[n:].copy() if model.framed
+                                                    else None), replace(quiet, previous_loads=la))
+        solves += 1
+        spent += rep.iterations
+        xs = initial_position(model, st)
+        if rep.converged and _segment_stable(system, prob, xa, xs, backend):
+            a, xa, frac = s, xs, 0.5
+        elif rep.converged or frac < 0.1:
+            b, frac = s, 0.5  # off the branch (or no equilibrium near it even for a short step)
+        else:
+            frac *= 0.5  # Newton's own trouble at this load (it happens): a shorter step first
+    if a >= 1.0 - 2 * tol:
+        return None  # the whole change stayed on the branch (the segment test was only cautious)
+    # which kind: the critical mode (the lowest of the last state on the branch) does work on the load
+    # change at a limit point and none at a bifurcation (a symmetric structure's sideways mode)
+    Ha = system.hessian(xa, prob.dof_index)
+    d = np.abs(Ha.diagonal())
+    _, V, _ = lowest_eigenpairs(Ha, 1, start_shift=1e-6 * float(d.max()) + 1e-300, backend=backend)
+    df = np.zeros_like(x0)
+    df[: model.node_count] = loads1.external(model) - loads0.external(model)
+    rhs = df.reshape(-1)[prob.free_flat]
+    work = abs(float(V[:, 0] @ rhs)) / (float(np.linalg.norm(rhs)) or 1.0)
+    kind = "limit point" if work > 1e-6 else "bifurcation"
+    return LimitPoint(0.5 * (a + b), (a, b), kind, solves)

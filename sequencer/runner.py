@@ -23,6 +23,7 @@ import numpy as np
 
 from physics import Loads, Model, State, Supports, clearance, evaluate, linear_response, settings_for, solve
 from physics.solvers.common import resolved_options
+from physics.stability import limit_point
 
 from . import store
 from .actions import Context
@@ -109,6 +110,11 @@ class StageResult:
     asked for (``buckling: true`` or a buckling_factor expectation); empty when none is positive."""
     buckling_modes: np.ndarray | None = None
     """(k, rows, 3) their modes."""
+    limit_factor: float = float("nan")
+    """The stage load factor (0 to 1 over the stage's change) of the limit point or bifurcation the
+    stage passed (NaN: none found)."""
+    limit_kind: str = ""
+    """"limit point" or "bifurcation" ('' when none was passed)."""
     buckling_note: str = ""
     """Why the buckling factors could not be computed ('' when they were, or were not asked for)."""
 
@@ -280,6 +286,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
     snapped, snap_reason = 0, ""
     unstable: list[int] = []  # increments whose equilibrium the solver found unstable
     stab = None  # the stability of the last converged increment (physics.stability.Stability)
+    limit = (float("nan"), "")  # (stage load factor, kind) of a limit point or bifurcation passed
     resolved: dict = {}
     before = ctx0
     good = (ctx0.position, ctx0.director, 0)  # the last converged state: (positions, directors, increment)
@@ -301,6 +308,21 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         if "load_factor" in rep.history:  # an arc-length path: the load factor of every recorded point
             hist.setdefault("load_factor", []).append(np.asarray(rep.history["load_factor"], float))
         ends.append(sum(len(h) for h in hist["residual"]))
+        if rep.converged and not snapped and plan.method == "newton" and _load_change_only(before, ctx):
+            # limit points and bifurcations on the load path: the stable branch from the increment's start,
+            # bisected where the Hessian stops being positive definite (physics.stability.limit_point)
+            lp = limit_point(ctx.model, ctx.supports, before.loads, ctx.loads,
+                             State(position=np.array(start, copy=True), director=d), state, settings)
+            if lp is not None:
+                limit = ((j - 1 + lp.factor) / N, lp.kind)
+                snapped = j
+                snap_reason = ((f"increment {j}/{N}: " if N > 1 else "")
+                               + f"the stable path from the increment's start ends at a {lp.kind} at "
+                                 f"{100 * lp.factor:.5g} % of its load change (stage load factor "
+                                 f"{limit[0]:.6g}), and the structure "
+                               + ("snapped through to another equilibrium" if lp.kind == "limit point"
+                                  else "left the branch, which goes on unstable, for another")
+                               + "; beyond it the path is not traced (an arclength stage traces it)")
         if rep.converged and not snapped and plan.method != "arclength":  # a traced path does not jump
             snap = _snap_through(before, ctx, State(position=np.array(start, copy=True), director=d), state)
             if snap:
@@ -365,6 +387,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         joint_moment=res.joint_moment, joint_utilisation=res.joint_utilisation,
         snapped=snapped, snap_reason=snap_reason, clearance=gap,
         contact_force=res.contact_force if ctx.model.contact is not None and ctx.model.contact.enabled else None)
+    r.limit_factor, r.limit_kind = limit
     r.frames_axial_force, r.frames_bending_moment = _frame_forces(stage, ctx0, index, N, rec, ctx.model)
     if converged and (getattr(stage, "buckling", False) or any(e.check == "buckling_factor" for e in stage.expect)):
         _buckling(r, ctx0, ctx, x, d, settings)
@@ -449,6 +472,13 @@ def clash_words(c: dict) -> str:
 SNAP_FACTOR = 5.0
 """A load increment whose largest node displacement exceeds this many times the largest displacement
 of its linear response (and 1 % of the structure's size) has passed a limit point: it snapped through."""
+
+
+def _load_change_only(before: Context, after: Context) -> bool:
+    """Whether the step from ``before`` to ``after`` changes the loads and nothing else."""
+    return (before.model is after.model and np.array_equal(before.supports.target, after.supports.target)
+            and np.array_equal(before.supports.fixed, after.supports.fixed)
+            and not _loads_equal(before.loads, after.loads))
 
 
 def _snap_through(before: Context, after: Context, start: State, end: State) -> str:

@@ -393,6 +393,9 @@ class RunWriter:
         a["max_reaction"] = r.max_reaction
         a["max_utilisation"] = r.max_utilisation
         a["snapped"] = int(getattr(r, "snapped", 0))  # the increment that snapped through, 0: none
+        if getattr(r, "limit_kind", ""):  # a limit point or bifurcation passed: its stage load factor
+            a["limit_load_factor"] = float(r.limit_factor)
+            a["limit_kind"] = r.limit_kind
         if getattr(r, "snap_reason", ""):
             a["snap_reason"] = r.snap_reason
         a["warnings"] = "\n".join(getattr(r, "warnings", ()) or ())

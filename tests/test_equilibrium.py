@@ -297,3 +297,71 @@ def test_moments_only_at_rod_ends_and_only_bending(tmp_path, capsys, node, momen
     assert run_scenario_main([str(path), "-o", str(tmp_path / "m.h5"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert words in err and "moment" in err
+
+
+# ------------------------------------------------------------------ limit points on the path
+ARCH = """name: shallow
+materials:
+  steel: {E: 2.1e11, density: 0}
+sections:
+  s: {type: rectangle, b: 0.05, t: 0.01}
+geometry:
+  rods:
+    - {name: arch, material: steel, section: s, arc: {through: [[0, 0, 0], [1, 0, 0.1], [2, 0, 0]]}, segments: 40}
+solver: {method: newton, tol: 1.0e-10}
+recording: {record_every: 0}
+stages:
+  - name: pin
+    actions:
+      - {action: pin, nodes: [arch.start, arch.end]}
+  - name: load
+    actions:
+      - {action: load, nodes: arch.mid, force: [0, 0, -2000]}
+"""
+
+
+def test_a_shallow_arch_loaded_past_its_limit_in_one_increment_is_flagged_with_the_limit_load(tmp_path):
+    """Span 2 m, rise 0.1 m, pinned; 2 kN at mid-span in one increment: it ends inverted. Its critical
+    load is an asymmetric bifurcation (the critical mode does no work on the central load), the first
+    maximum of the load on the path traced by arc-length continuation (1246.6 N), which turns onto the
+    falling asymmetric branch there."""
+    res = run_text(tmp_path, ARCH + "    expect:\n      - {check: no_snap}\n", "arch")
+    assert not res.ok and "bifurcation" in res.message  # the stage's no_snap expectation fails on it
+    load = res.stages[1]
+    assert load.final_positions[20, 2] < 0  # inverted
+    assert load.snapped == 1 and load.limit_kind == "bifurcation"
+    assert f"bifurcation at {100 * load.limit_factor:.5g} %" in load.snap_reason
+    assert f"stage load factor {load.limit_factor:.6g}" in load.snap_reason
+    with h5py.File(tmp_path / "arch.h5") as f:
+        assert f["stages/01_load"].attrs["limit_load_factor"] == pytest.approx(load.limit_factor)
+    traced = run_text(tmp_path, ARCH.replace("  - name: load\n", "  - name: load\n    solver: {method: arclength, "
+                                                                  "options: {arc_length: 0.02}}\n"), "traced")
+    with h5py.File(tmp_path / "traced.h5") as f:
+        lam = f["stages/01_load/history/load_factor"][()]
+    first_max = lam[int(np.argmax(np.diff(lam) < 0))]
+    assert load.limit_factor == pytest.approx(first_max, rel=0.05)
+
+
+def test_von_mises_truss_limit_point_at_the_closed_form_load():
+    from test_arclength import H, _closed_form, _truss
+
+    from physics import Loads, State, solve
+
+    model, supports = _truss()
+    p_max = _closed_form(np.linspace(1e-6, H, 200001)).max()
+    loads = Loads.none(model).with_force([1], [0, 0, -1.5 * p_max])
+    start = State.initial(model)
+    end, rep = solve(model, supports, loads, start)
+    assert rep.converged and end.position[1, 2] < -H  # jumped to the inverted truss
+    lp = stability.limit_point(model, supports, Loads.none(model), loads, start, end)
+    assert lp.kind == "limit point"
+    assert lp.factor * 1.5 == pytest.approx(1.0, abs=1e-4)
+    # a load below the limit: the path stays on its branch
+    below = Loads.none(model).with_force([1], [0, 0, -0.9 * p_max])
+    end, rep = solve(model, supports, below, start)
+    assert stability.limit_point(model, supports, Loads.none(model), below, start, end) is None
+
+
+def test_a_load_well_below_any_limit_is_not_flagged(tmp_path):
+    res = run_text(tmp_path, ARCH.replace("-2000", "-500"), "below")
+    assert res.ok and res.stages[1].limit_kind == "" and res.stages[1].snapped == 0
