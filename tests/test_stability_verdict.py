@@ -47,7 +47,8 @@ def test_a_straight_column_beyond_euler_held_straight_is_unstable(shortening):
     s = Supports.free(m).pin(nodes[0]).pin(nodes[-1], position=[1 - shortening, 0, 0])
     state, rep = solve(m, s, Loads.none(m), State(m.node_position0.copy()), settings_for("newton", max_escapes=0))
     assert rep.converged and np.abs(state.position[:, 1:]).max() == 0.0  # it stayed straight
-    assert rep.stable is False and "UNSTABLE equilibrium" in rep.reason, rep.reason
+    assert rep.stable is False and rep.stability.verdict == "unstable" and "UNSTABLE" in rep.reason, rep.reason
+    assert rep.stability.eigenvalues.min() < -rep.stability.threshold
     # left to escape, it buckles and ends stable
     state, rep = solve(m, s, Loads.none(m), State(m.node_position0.copy()), settings_for("newton"))
     assert rep.stable is True and np.abs(state.position[:, 1:]).max() > 1e-4, rep.reason
@@ -72,6 +73,7 @@ stages:
     actions:
       - {action: pin, nodes: [col.start, col.end]}
   - name: push
+    accept: [unstable]          # held straight beyond Euler's load on purpose: the saddle is the point
     actions:
       - {action: move, nodes: col.end, by: [-0.001, 0, 0]}
 """
@@ -88,9 +90,11 @@ geometry:
        segments: 20, normal: [0, 1, 0]}
 stages:
   - name: pin
+    accept: [mechanism]
     actions:
       - {action: pin, nodes: [strip.start, strip.end]}
   - name: weight
+    accept: [mechanism]         # pinned without forks: free to turn about its chord, on purpose
     actions:
       - {action: self_weight}
 """
@@ -102,7 +106,7 @@ def _stored_warnings(out) -> dict[str, list[str]]:
 
 
 @pytest.mark.parametrize("text,stage,phrase", [
-    (COLUMN, "01_push", "UNSTABLE equilibrium"),
+    (COLUMN, "01_push", "UNSTABLE"),
     # pinned without forks a framed arch is free to turn about its chord: under its weight it falls over
     (ARCH, "01_weight", "SNAPPED through"),
 ])
