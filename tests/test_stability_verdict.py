@@ -122,7 +122,12 @@ def test_the_console_says_what_the_file_records(text, stage, phrase, tmp_path, c
         index, name = int(key[:2]), key[3:]
         for w in lines:  # each once, in words
             assert err.count(f"warning: stage {index} {name!r}: {w}\n") == 1, (w, err)
-    assert not stored["00_" + ("pins" if text is COLUMN else "pin")]  # the force-free stage: nothing to say
+    first = stored["00_" + ("pins" if text is COLUMN else "pin")]
+    assert not any("UNSTABLE" in w for w in first)  # a force-free stage is never called unstable
+    if text is COLUMN:
+        assert not first  # pinned and straight: nothing to say
+    else:  # pinned without forks, the framed arch is free to turn about its chord: a mechanism, said
+        assert any("MECHANISM" in w and "turns freely about the line through its pins" in w for w in first)
 
 
 def test_the_pavilions_force_free_lay_flat_stage_is_never_called_unstable(monkeypatch):
