@@ -583,6 +583,7 @@ class _Qdldl:
 
 
 _QDLDL: dict = {}
+QDLDL_KEEP = 3  # handles kept (Newton's matrix on a pattern, its shifted copies, one more)
 
 
 def _factor_qdldl(A: sp.spmatrix) -> Solve | None | bool:
@@ -596,8 +597,11 @@ def _factor_qdldl(A: sp.spmatrix) -> Solve | None | bool:
         key = (A.shape[0], A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
     h = _QDLDL.get(key)
     if h is None:
-        if len(_QDLDL) > 8:
-            _QDLDL.clear()
+        # a handle holds its factor and workspace (about 10 MB for the pavilion); the stages of a run each
+        # have their own pattern, so only the newest few are kept (a pattern seen again is analysed again:
+        # 10-25 ms for the pavilion)
+        while len(_QDLDL) >= QDLDL_KEEP:
+            _QDLDL.pop(next(iter(_QDLDL)))
         h = _QDLDL[key] = _Qdldl(A.indptr, A.indices)
     if not h.usable:
         return False
