@@ -257,7 +257,17 @@ def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBod
     np.add.at(node_rods, np.unique(np.column_stack([seg_nodes.ravel(), np.repeat(cat["rod"], 2)]), axis=0)[:, 0], 1)
     shared = np.flatnonzero(node_rods > 1)
     joint_nodes = np.vstack([joint_nodes, np.column_stack([shared, shared])])
-    S = _near_joints(seg_nodes, cat, joint_nodes, model.node_count)
+    # joints that share a node are one joint: a bolt through a splice joins three or four rods at one place
+    if joint_nodes.size:
+        from scipy.sparse.csgraph import connected_components
+
+        graph = sp.coo_matrix((np.ones(joint_nodes.shape[0]), (joint_nodes[:, 0], joint_nodes[:, 1])),
+                              shape=(model.node_count, model.node_count))
+        _, component = connected_components(graph, directed=False)
+        joint_id = component[joint_nodes[:, 0]]
+    else:
+        joint_id = np.zeros(0, np.int64)
+    S = _near_joints(seg_nodes, cat, joint_nodes, model.node_count, joint_id)
     verts = _unique_vertices(seg_nodes, cat["edge"], cat["offset"])
     return ContactBodies(segment_nodes=seg_nodes, segment_edge=cat["edge"], segment_offset=cat["offset"],
                          segment_radius=cat["radius"], segment_rod=cat["rod"], segment_arc=cat["arc"],
@@ -266,8 +276,9 @@ def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBod
                          rod_body=tuple(words))
 
 
-def _near_joints(seg_nodes, cat, joint_nodes, n) -> sp.csr_matrix:
-    """(s, j) incidence: segment lies within its reach (arc length) of joint j's node on its own rod."""
+def _near_joints(seg_nodes, cat, joint_nodes, n, joint_id=None) -> sp.csr_matrix:
+    """(s, g) incidence: segment lies within its reach (arc length) of a node of joint group g on its own rod
+    (``joint_id`` (j,) the group of each joint; default each joint its own)."""
     s = seg_nodes.shape[0]
     if not joint_nodes.size:
         return sp.csr_matrix((s, 0))
@@ -302,7 +313,10 @@ def _near_joints(seg_nodes, cat, joint_nodes, n) -> sp.csr_matrix:
     cols.append(np.repeat(joint_t, counts))
     r = np.concatenate(rows)
     c = np.concatenate(cols)
-    M = sp.csr_matrix((np.ones(r.size), (r, c)), shape=(s, j))
+    if joint_id is not None:
+        c = joint_id[c]
+        j = int(joint_id.max()) + 1 if joint_id.size else 0
+    M = sp.csr_matrix((np.ones(r.size), (r, c)), shape=(s, max(j, 1)))
     M.data[:] = 1.0
     return M
 
@@ -658,7 +672,9 @@ class Contact:
                 return pairs
         r = self.bodies.segment_radius
         lo, hi = ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
-        largest = max(0.25 * float(np.linalg.norm(hi - lo)), self.skin_min)
+        # never wider than a few times the narrowest skin: a list over a quarter of a ring of strips that
+        # move together (the pavilion's bend) held millions of pairs
+        largest = min(max(0.25 * float(np.linalg.norm(hi - lo)), self.skin_min), 4.0 * self.skin_min)
         if np.isfinite(nearest):
             # the bodies move further than the lists reach between evaluations: a wider skin (a longer list
             # costs little while its pairs stay apart: see list_floor)

@@ -409,3 +409,22 @@ def test_face_links_gradient_and_hessian_by_differences():
     assert (abs(H - H.T) > 1e-9 * abs(H).max()).nnz == 0
     w = np.linalg.eigvalsh(H.toarray()[np.ix_(free, free)])
     assert w.min() > -1e-9 * w.max()
+
+
+def test_joints_that_share_a_node_exclude_contact_together():
+    """A rod pinned to a splice (a bolt through two spliced rods): the three rods meet at one place, so none of
+    them touches another there; each join alone would leave the pair that shares no join overlapping."""
+    m = Material(E=210e9, density=0.0)
+    b = ModelBuilder()
+    A1 = b.add_rod([[-0.5, 0, 0], [0, 0, 0]], m, Section.circle(0.01), segments=10, name="A1")
+    A2 = b.add_rod([[0, 0, 0], [0.5, 0, 0]], m, Section.circle(0.01), segments=10, name="A2")
+    B = b.add_rod([[0, -0.5, 0], [0, 0.5, 0]], m, Section.circle(0.01), segments=20, name="B")
+    model = b.finalize()
+    a1, a2, nb = (model.rod_node_list[i] for i in (A1, A2, B))
+    model, _ = model.with_links(np.array([[a1[-1], a2[0]], [nb[10], a1[-1]]]))
+    model = replace(model, contact=ContactSettings())
+    sup = Supports.free(model).pin(np.concatenate([a1[[0]], a2[[-1]], nb[[0, -1]]]))
+    loads = Loads.none(model).with_force(a1[-1], [0, 0, -10.0])
+    state, report = solve(model, sup, loads, None, settings_for("newton", tol=1e-9))
+    assert report.converged, report.reason
+    assert state.position[a1[-1], 2] < -1e-5  # the joint went down under the load, the three rods together
