@@ -59,7 +59,10 @@ def test_snap_through_is_flagged_at_the_increment_where_it_happens(tmp_path):
     r, out, _ = _run(tmp_path, 50.0, 10)
     stage = r.stages[2]
     assert stage.converged and stage.snapped > 1, stage.reason
-    assert "limit point" in stage.snap_reason and any("SNAPPED" in w for w in stage.warnings)
+    # a symmetric arch under its crown load leaves the upright branch at an asymmetric bifurcation (found on
+    # the path by the stability tracking), a flatter one at a limit point: either is named
+    assert any(w in stage.snap_reason for w in ("limit point", "bifurcation")), stage.snap_reason
+    assert any("SNAPPED" in w for w in stage.warnings)
     crown = stage.final_positions[20, 2]
     assert crown < -0.5  # the inverted arch
     with h5py.File(out, "r") as f:
@@ -81,4 +84,5 @@ def test_expect_no_snap_fails_the_stage(tmp_path, capsys):
     p.write_text(p.read_text().replace("-5.0]", "-50.0]"))
     assert run_scenario_main([str(p), "-o", str(tmp_path / "snap.h5"), "--quiet"]) == 1
     err = capsys.readouterr()
-    assert "no_snap" in err.out + err.err and "limit point" in err.out + err.err
+    said = err.out + err.err
+    assert "no_snap" in said and ("limit point" in said or "bifurcation" in said), said
