@@ -208,10 +208,18 @@ def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBod
     thickness = model.rod_thickness
     width = model.rod_width
     framed = model.rod_framed
-    edge_of = {}
+    n = model.node_count
     if model.edge_nodes is not None and model.edge_nodes.size:
-        for e, (a, b) in enumerate(model.edge_nodes):  # build-time only: one pass over the edges
-            edge_of[(int(a), int(b))] = e
+        edge_key = model.edge_nodes[:, 0] * n + model.edge_nodes[:, 1]
+        edge_order = np.argsort(edge_key)
+        edge_sorted = edge_key[edge_order]
+
+    def edges_of(a, b):
+        """The frame edge running from node a to node b (-1 for none), vectorised."""
+        key = a * n + b
+        at = np.minimum(np.searchsorted(edge_sorted, key), edge_sorted.size - 1)
+        return np.where(edge_sorted[at] == key, edge_order[at], -1)
+
     blocks, words = [], []
     for r, nodes in enumerate(model.rod_node_list):
         closed = bool(model.rod_closed[r])
@@ -224,7 +232,7 @@ def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBod
         if ribbon:
             f = max(1, int(settings.fibres))
             offsets = np.linspace(-(w - t) / 2, (w - t) / 2, f) if f > 1 else np.zeros(1)
-            edges = np.array([edge_of.get((int(i), int(j)), -1) for i, j in zip(a, b)], np.int64)
+            edges = edges_of(a, b)
             radius = t / 2
             words.append(f"ribbon {w * 1e3:.4g} x {t * 1e3:.4g} mm ({f} fibre{'s' if f != 1 else ''})")
         else:
@@ -622,7 +630,6 @@ class Contact:
         same = b.segment_rod[i] == b.segment_rod[j]
         ai, aj = b.segment_arc[i], b.segment_arc[j]
         gap = np.maximum(np.maximum(ai[:, 0], aj[:, 0]) - np.minimum(ai[:, 1], aj[:, 1]), 0.0)
-        rod_len = np.array([0.0])
         if self.model.rod_closed.any():
             # a closed rod: the arc gap the other way round
             length = np.zeros(self.model.rod_count)
@@ -641,7 +648,6 @@ class Contact:
             ja, jb = J[ii], J[jj]
             hit = ((ja[:, :, None] == jb[:, None, :]) & (ja[:, :, None] >= 0)).any(axis=(1, 2))
             keep[np.flatnonzero(other)[hit]] = False
-        del rod_len
         return pairs[keep]
 
     def pairs(self, X: np.ndarray) -> _Pairs:
@@ -858,10 +864,6 @@ class Contact:
             e += float(barrier(pr.vgap, self.g_hat_rel * 2 * rv, self.kappa).sum())
         return e + e_fric
 
-    def active(self, X: np.ndarray) -> bool:
-        pr = self.pairs(X)
-        return bool(pr.seg.size or pr.vert.size)
-
     def derivatives(self, X: np.ndarray, hessian: bool = True):
         """(gradient (rows*3,) flat, (rows, cols, values) of the Hessian's triplets or None, max force [N])."""
         pr = self.pairs(X)
@@ -1032,7 +1034,7 @@ class Contact:
         ends = _Frame(b, X, self.n, self.edge_rest_length, jacobian=False).ends
         r = b.segment_radius
         reach = 2 * self.r_max if search is None else search
-        out = {"gap": np.inf, "where": None, "contacts": []}
+        out = {"gap": np.inf, "contacts": []}
         cand = self._candidates(ends, r + reach)
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]

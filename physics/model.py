@@ -317,7 +317,7 @@ class Model:
         +d1 side. ``at``: (n, 3) positions and ``directors`` (t, 3) (default as built): the state the join is made in."""
         nodes = np.asarray(nodes, np.int64).reshape(-1, 2)
         X = self.node_position0 if at is None else np.asarray(at, float)
-        if self.edge_count == 0 or not np.all(self.rod_framed[self._node_rod(nodes.ravel())]):
+        if self.edge_count == 0 or not np.all(self.rod_framed[self.node_rod()[nodes.ravel()]]):
             raise ValueError("a join at the faces needs rods with a material frame (a 'normal') at both nodes")
         first = np.full(self.node_count, -1, np.int64)
         first[self.edge_nodes[::-1, 1]] = np.arange(self.edge_count)[::-1]
@@ -332,12 +332,12 @@ class Model:
         sign_b = -sign_a * np.sign(np.einsum("ij,ij->i", d1[:, 0], d1[:, 1]) + 1e-300)
         return edges, np.column_stack([sign_a * half[:, 0], sign_b * half[:, 1]])
 
-    def _node_rod(self, nodes: np.ndarray) -> np.ndarray:
-        """The rod of each node (its first rod where rods share it)."""
-        owner = np.full(self.node_count, -1, np.int64)
-        for r, rn in enumerate(self.rod_node_list[::-1]):
-            owner[rn] = self.rod_count - 1 - r
-        return owner[nodes]
+    def node_rod(self) -> np.ndarray:
+        """(n,) the rod of each node (-1 for none; the last rod for a node rods share)."""
+        out = np.full(self.node_count, -1, np.int64)
+        for r, nodes in enumerate(self.rod_node_list):  # one pass over the rods, not the nodes
+            out[nodes] = r
+        return out
 
     def with_bar_rest_length(self, bars: np.ndarray, rest_length: np.ndarray) -> "Model":
         """A new model with the rest length of the given bars changed (cable shortening)."""

@@ -548,7 +548,7 @@ class Join(Action):
         from scipy.spatial import cKDTree
 
         n = ctx.resolver.nodes(self.nodes, "nodes")
-        rod_of = _node_rod(ctx.model)
+        rod_of = ctx.model.node_rod()
         tree = cKDTree(ctx.model.node_position0[n])
         # count the pairs before listing them: 'within: 1e5' over 3,002 nodes lists 4.5 million pairs
         # (and once built 2.25 million links ran out of memory after six minutes)
@@ -684,14 +684,6 @@ def _frame_joints(model: Model, x: np.ndarray, directors: np.ndarray, a: np.ndar
     model, joints = model.with_frame_joints(nodes, np.column_stack([ea, eb]), np.column_stack([sa, sb]), stiff, rest,
                                             l_bar)
     return model, joints, keep
-
-
-def _node_rod(model: Model) -> np.ndarray:
-    """(n,) rod of each node (-1 if none; the last rod for shared nodes)."""
-    out = np.full(model.node_count, -1, np.int64)
-    for r, nodes in enumerate(model.rod_node_list):
-        out[nodes] = r
-    return out
 
 
 def _rod_neighbours(model: Model, node: int) -> list[int]:
