@@ -45,7 +45,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh, splu
 
-from .linalg import factor_pd
+from .linalg import factor_pd, one_blas_thread
 
 NEUTRAL_RTOL = 1e-13
 """Eigenvalues within this fraction of the Hessian's largest diagonal entry of zero are neutral (see the
@@ -141,8 +141,9 @@ def lowest_eigenpairs(H: sp.spmatrix, k: int = MODES, start_shift: float = 1.0, 
         return w[:k], V[:, :k], tries
     op = LinearOperator((n, n), matvec=lambda b: solve(np.asarray(b, float).reshape(-1)), dtype=float)
     v0 = 1.0 + 0.01 * np.cos(np.arange(n))  # deterministic start
-    w, V = eigsh(sp.csc_matrix(H), k=k, sigma=-s, which="LM", OPinv=op, v0=v0, tol=1e-10,
-                 maxiter=max(1000, 20 * n))
+    with one_blas_thread():
+        w, V = eigsh(sp.csc_matrix(H), k=k, sigma=-s, which="LM", OPinv=op, v0=v0, tol=1e-10,
+                     maxiter=max(1000, 20 * n))
     order = np.argsort(w)
     return w[order], V[:, order], tries
 
@@ -320,8 +321,9 @@ def buckling_factors(H0: sp.spmatrix, H1: sp.spmatrix, dG: sp.spmatrix | None = 
         op = LinearOperator((n, n), matvec=lambda b: solve(np.asarray(b, float).reshape(-1)), dtype=float)
         v0 = 1.0 + 0.01 * np.cos(np.arange(n))
         try:
-            mu, V = eigsh(-dH, k=k, M=sp.csc_matrix(base), Minv=op, which="LA", v0=v0, tol=1e-12,
-                          maxiter=max(2000, 20 * n))
+            with one_blas_thread():
+                mu, V = eigsh(-dH, k=k, M=sp.csc_matrix(base), Minv=op, which="LA", v0=v0, tol=1e-12,
+                              maxiter=max(2000, 20 * n))
         except ArpackNoConvergence as e:  # keep what converged (none: no answer)
             mu, V = e.eigenvalues, e.eigenvectors
             if mu is None or not np.size(mu):
