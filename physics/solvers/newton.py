@@ -37,11 +37,11 @@ from .common import (Clock, NewtonSettings, final_state, harmonic_spread, initia
                      STRAIN_LIMIT, trust_check)
 
 IMPLAUSIBLE = "implausible equilibrium: "
+"""Start of the reason of an increment whose equilibrium is no structure (see common.STRAIN_LIMIT)."""
 ALIGNED = 0.5
 """No branch switch where the structure's lean from its shape as built moves its nodes along the critical
 mode's directions, node by node, to more than this (the mean |cos| weighted by both): the predictor's
 steps follow such a lean onto the mode's branch (``_switch_branch``)."""
-"""Start of the reason of an increment whose equilibrium is no structure (see common.STRAIN_LIMIT)."""
 
 
 
@@ -413,6 +413,154 @@ class _LazySystems:
         return iter(self._built)
 
 
+def _overlap(system: System, model: Model, x0: np.ndarray, clock: Clock) -> tuple[State, Report] | None:
+    """The refusal of a solve with contact whose bodies overlap at its start (IPC needs them apart), or None."""
+    clash = system.contact.clearance(x0.reshape(-1, 3), search=0.0)
+    if clash["gap"] > 0:
+        return None
+    reason = (f"failed: contact needs bodies apart at the start, but {clash['rods'][0]} and "
+              f"{clash['rods'][1]} overlap by {-clash['gap'] * 1e3:.3g} mm at "
+              f"({', '.join(f'{c:.4g}' for c in clash['point'])}) m; separate them or switch contact off")
+    report = Report(solver="newton", converged=False, reason=reason, iterations=0, residual=float("nan"),
+                    wall_s=clock.elapsed, history={"residual": np.zeros(0)}, increments=0,
+                    status=Status.NOT_CONVERGED)
+    return final_state(model, x0), report
+
+
+def _attempt(system: System, guess: System, prob, x: np.ndarray, xt: np.ndarray, x_target: np.ndarray | None,
+             targets: np.ndarray, settings: NewtonSettings, fast: NewtonSettings, softened, switching: bool,
+             hist: list, iterations: int, step_cap: float, moving: bool) -> tuple:
+    """One try at an increment from the last equilibrium ``x`` and its predicted start ``xt`` (``x_target``:
+    the unpredicted start, when the increment was predicted; ``targets``: the prescribed dofs' values at
+    the increment's end; ``guess``: the system without contact when the increment starts with nothing
+    touching and ``settings.contact_first``). Then, where it fails, its fallbacks: branch switching,
+    axial-stiffness continuation.
+
+    Returns (ok, xn, iterations, res, why, stable, softened_used); ``iterations`` counts on from the given
+    ones. A prescribed motion that would itself carry bodies into each other fails the try at once."""
+    apart = guess is not system
+    x_pred = xt
+    if system.contact is not None and system.crosses(x, xt):
+        # the predicted start would carry bodies into each other: move the supports alone
+        xt = x.copy()
+        xt[prob.fixed] = targets
+    if system.contact is not None and system.crosses(x, xt):
+        return (False, x, iterations, float("nan"), "the prescribed motion of the increment would carry bodies "
+                "into each other (contact)", None, False)
+    if apart:
+        # the equilibrium without contact first (settings.contact_first): where the straight path to it from
+        # the last equilibrium keeps every pair apart (continuous collision detection, every gap above a
+        # thousandth of its start) and no frame's twist wraps on the way (System.twist_follows), the solve
+        # with contact starts there (done at once when no pair is within the barrier's reach). Newton's
+        # iterates would otherwise cross neighbours that never meet in equilibrium, each crossing cut back in
+        # turn (a ring of strips in two layers: 632 instead of 18 iterations for one increment of its bend)
+        okf, xf, its, res, why, stable = _iterate(guess, prob, x_pred, fast, hist, iterations, step_cap, moving)
+        iterations += its
+        if okf and system.max_step(x, xf, keep=1e-3) >= 1.0 and system.twist_follows(x, xf):
+            xt = xf
+    if apart and not okf:
+        # as the solve with contact would from the same start, as long as nothing comes near: the
+        # increment's fallbacks next (axial continuation, branch switching, a smaller increment)
+        ok = False
+    else:
+        ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap, moving)
+        iterations += its
+    if not ok and x_target is not None and switching and not why.startswith(IMPLAUSIBLE):
+        # the first try failed: again from the predictor stepped onto the branch along the critical mode
+        # (its steps followed the structure's lean down an unstable branch; _predictor, _switch_branch)
+        xw = _predictor(system, prob, x, x_target, settings.linear_solver, switch=True)
+        if xw is not None and not (system.contact is not None and system.crosses(x, xw)):
+            ok, xn, its, res, why, stable = _iterate(system, prob, xw, fast, hist, iterations, step_cap, moving)
+            iterations += its
+    for soft in softened if not ok else ():
+        # axial-stiffness continuation: solve with soft bars, then stiffen back in steps
+        soft.f_ext = system.f_ext
+        oks, xs, its, res, why, _ = _iterate(soft, prob, xt, settings, hist, iterations, step_cap, moving)
+        iterations += its
+        if not oks:
+            continue
+        ok, xn, its, res, why, stable = _iterate(system, prob, xs, settings, hist, iterations, step_cap, moving)
+        iterations += its
+        if ok:
+            return True, xn, iterations, res, why, stable, True
+    return ok, (xn if ok else x), iterations, res, why, stable, False
+
+
+def _lag_friction(system: System, prob, x0: np.ndarray, x: np.ndarray, settings: NewtonSettings, hist: list,
+                  iterations: int, step_cap: float, moving: bool, still: float) -> tuple:
+    """Lagged friction (IPC): the normal forces and tangent planes of the converged state ``x`` define the
+    friction of the next solve, from the same start, until the state moves less than ``still`` [m].
+    Returns (converged, reason, x, iterations, res, stable)."""
+    res, stable = float("nan"), None
+    for _ in range(10):
+        system.contact.lag(x0, x)
+        ok, xn, its, res, why, stable = _iterate(system, prob, x, settings, hist, iterations, step_cap, moving)
+        iterations += its
+        if not ok:
+            return False, f"did not converge with friction lagged from the last state: {why}", x, iterations, res, stable
+        change = float(np.abs(xn - x)[: system.model.node_count].max())
+        x = xn
+        if change <= still:
+            break
+    return True, "", x, iterations, res, stable
+
+
+def _converged_reason(prob, settings: NewtonSettings, final_res: float, iterations: int, increments: int,
+                      cutbacks: int, softs: int, verdict, stable) -> str:
+    """The reason of a converged solve: the residual, the path's cost and the stability verdict in words."""
+    reason = (f"converged: {prob.describe(final_res, settings.tol)} after {iterations} iterations "
+              f"in {increments} increment{'s' if increments != 1 else ''}"
+              + (f" ({cutbacks} cut-backs)" if cutbacks else "")
+              + (f" ({softs} with axial-stiffness continuation)" if softs else ""))
+    if verdict is not None and verdict.verdict != "stable":
+        reason += (f"; {verdict.verdict.upper()}: lowest eigenvalue of the free Hessian "
+                   f"{verdict.lowest:.3g} N/m (zero within {verdict.threshold:.2g}): {verdict.words}")
+    elif stable is False:
+        reason += ("; UNSTABLE equilibrium: the Hessian has negative eigenvalues (a straight compressed "
+                   "member? give an imperfection to set the buckling direction)")
+    return reason
+
+
+def _finish(system: System, prob, settings: NewtonSettings, x: np.ndarray, converged: bool, reason: str,
+            res: float, stable, hist: list, path: dict, clock: Clock) -> tuple[State, Report]:
+    """The State and Report of a solve that ended at ``x``: for a converged one the residual, the stability
+    verdict (physics.stability) and the plausibility of the state; ``path``: its iterations, increments,
+    cut-backs and increments solved with axial-stiffness continuation (softs)."""
+    model = system.model
+    iterations, increments = path["iterations"], path["increments"]
+    f, scale = system.forces(x)
+    final_res = prob.residual(f, scale) if converged else res
+    verdict = None
+    if converged and settings.check_stability:
+        # which equilibrium: the spectrum of the free Hessian (physics.stability; one factorisation when
+        # the state is stable with a margin, an eigen-solve only when it is not)
+        rf = float(np.abs(f.reshape(-1)[prob.free_flat]).max()) if prob.free_count else 0.0
+        verdict = stability_of(system, prob, x, rf, settings.linear_solver)
+        stable = {"stable": True, "unstable": False}.get(verdict.verdict)
+    warnings: list[str] = []
+    if converged:
+        # the final state itself, whatever path led to it: never a non-finite or absurdly strained one
+        failure, warning = trust_check(system, x, f)
+        if failure or not np.isfinite(final_res):
+            converged = False
+            reason = f"diverged: the final state is not plausible: {failure or 'the residual is not finite'}"
+        elif warning:
+            warnings.append(warning)
+    if converged:
+        reason = _converged_reason(prob, settings, final_res, iterations, increments, path["cutbacks"],
+                                   path["softs"], verdict, stable)
+    if settings.observer is not None:
+        settings.observer(iterations, x, final_res)
+    status = ((Status.ROUND_OFF if final_res > settings.tol else Status.CONVERGED) if converged
+              else Status.DIVERGED if reason.startswith("diverged")
+              else Status.IMPLAUSIBLE if reason.startswith(IMPLAUSIBLE) else Status.NOT_CONVERGED)
+    report = Report(solver="newton", converged=converged, reason=reason, iterations=iterations,
+                    residual=final_res, wall_s=clock.elapsed, history={"residual": np.asarray(hist)},
+                    diverged=status is Status.DIVERGED, increments=increments, stable=stable,
+                    warnings=warnings, stability=verdict, status=status)
+    return final_state(model, x), report
+
+
 def solve(model: Model, supports: Supports, loads: Loads, state: State | None = None,
           settings: NewtonSettings | None = None) -> tuple[State, Report]:
     """Static equilibrium by Newton's method with incremental prescribed motion."""
@@ -438,19 +586,14 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     step_cap = 0.25 * span
 
     if system.contact is not None:
-        clash = system.contact.clearance(x0.reshape(-1, 3), search=0.0)
-        if clash["gap"] <= 0:
-            reason = (f"failed: contact needs bodies apart at the start, but {clash['rods'][0]} and "
-                      f"{clash['rods'][1]} overlap by {-clash['gap'] * 1e3:.3g} mm at "
-                      f"({', '.join(f'{c:.4g}' for c in clash['point'])}) m; separate them or switch contact off")
-            report = Report(solver="newton", converged=False, reason=reason, iterations=0, residual=float("nan"),
-                            wall_s=clock.elapsed, history={"residual": np.zeros(0)}, increments=0,
-                            status=Status.NOT_CONVERGED)
-            return final_state(model, x0), report
+        refused = _overlap(system, model, x0, clock)
+        if refused is not None:
+            return refused
     friction = system.contact is not None and system.contact.has_friction
     if friction:
         system.contact.lag(x0)  # sliding is measured from the start of the solve
     softened = _softened_systems(model, system.supports, loads, settings)
+    fast = replace(settings, max_iter=min(settings.max_iter, settings.fast_fail_iter)) if softened else settings
     softs = 0
     hist: list[float] = []
     x = x0.copy()
@@ -472,63 +615,18 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
             xt = system.project(xt)
         xt[fixed] = start + s_try * (end - start)
         predicted = x_prev is None or s_done <= s_prev
-        # nothing touches at the increment's start: its equilibrium may first be found without contact (below)
+        # nothing touches at the increment's start: its equilibrium may first be found without contact
         apart = settings.contact_first and system.contact is not None and not system.in_contact(x)
         guess = system.without_contact() if apart else system
+        x_target = None
         if predicted:
             x_target = xt
             xt = _predictor(guess, prob, x, xt, settings.linear_solver)
         system.f_ext = f_old + s_try * (f_new - f_old) if ramp_loads else f_new
-        fast = replace(settings, max_iter=min(settings.max_iter, settings.fast_fail_iter)) if softened else settings
-        x_pred = xt
-        if system.contact is not None and system.crosses(x, xt):
-            # the predicted start would carry bodies into each other: move the supports alone
-            xt = x.copy()
-            xt[fixed] = start + s_try * (end - start)
-        if system.contact is not None and system.crosses(x, xt):
-            ok, xn, its, res, why, stable = (False, x, 0, float("nan"), "the prescribed motion of the increment "
-                                             "would carry bodies into each other (contact)", None)
-        else:
-            if apart:
-                # the equilibrium without contact first (settings.contact_first): where the straight path
-                # to it from the last equilibrium keeps every pair apart (continuous collision detection,
-                # every gap above a thousandth of its start) and no frame's twist wraps on the way
-                # (System.twist_follows), the solve with contact starts there (done at once when no pair is
-                # within the barrier's reach). Newton's iterates would otherwise cross neighbours that never
-                # meet in equilibrium, each crossing cut back in turn (a ring of strips in two layers: 632
-                # instead of 18 iterations for one increment of its bend)
-                okf, xf, its, res, why, stable = _iterate(guess, prob, x_pred, fast, hist, iterations, step_cap,
-                                                          moving)
-                iterations += its
-                if okf and system.max_step(x, xf, keep=1e-3) >= 1.0 and system.twist_follows(x, xf):
-                    xt = xf
-            if apart and not okf:
-                # as the solve with contact would from the same start, as long as nothing comes near: the
-                # increment's fallbacks next (axial continuation, branch switching, a smaller increment)
-                ok, xn, its = False, x, 0
-            else:
-                ok, xn, its, res, why, stable = _iterate(system, prob, xt, fast, hist, iterations, step_cap, moving)
-        iterations += its
-        blocked = why.startswith("the prescribed motion of the increment would carry bodies")
-        if not (ok or blocked) and predicted and switching and not why.startswith(IMPLAUSIBLE):
-            # the first try failed: again from the predictor stepped onto the branch along the critical mode
-            # (its steps followed the structure's lean down an unstable branch; _predictor, _switch_branch)
-            xw = _predictor(system, prob, x, x_target, settings.linear_solver, switch=True)
-            if xw is not None and not (system.contact is not None and system.crosses(x, xw)):
-                ok, xn, its, res, why, stable = _iterate(system, prob, xw, fast, hist, iterations, step_cap, moving)
-                iterations += its
-        for soft in softened if not (ok or blocked) else ():
-            # axial-stiffness continuation: solve with soft bars, then stiffen back in steps
-            soft.f_ext = system.f_ext
-            ok, xs, its, res, why, _ = _iterate(soft, prob, xt, settings, hist, iterations, step_cap, moving)
-            iterations += its
-            if not ok:
-                continue
-            ok, xn, its, res, why, stable = _iterate(system, prob, xs, settings, hist, iterations, step_cap, moving)
-            iterations += its
-            if ok:
-                softs += 1
-                break
+        ok, xn, iterations, res, why, stable, soft = _attempt(
+            system, guess, prob, x, xt, x_target, start + s_try * (end - start), settings, fast, softened,
+            switching, hist, iterations, step_cap, moving)
+        softs += soft
         if ok:
             increments += 1
             x_prev, s_prev = x, s_done
@@ -558,55 +656,7 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
         step *= 0.5
     system.f_ext = f_new
     if converged and friction:
-        # lagged friction (IPC): the normal forces and tangent planes of the converged state define the
-        # friction of the next solve, from the same start, until the state no longer changes
-        for _ in range(10):
-            system.contact.lag(x0, x)
-            ok, xn, its, res, why, stable = _iterate(system, prob, x, settings, hist, iterations, step_cap, moving)
-            iterations += its
-            if not ok:
-                converged, reason = False, f"did not converge with friction lagged from the last state: {why}"
-                break
-            change = float(np.abs(xn - x)[: model.node_count].max())
-            x = xn
-            if change <= 1e-3 * settings.tol ** 0.5 * span:
-                break
-    f, scale = system.forces(x)
-    final_res = prob.residual(f, scale) if converged else res
-    verdict = None
-    if converged and settings.check_stability:
-        # which equilibrium: the spectrum of the free Hessian (physics.stability; one factorisation when
-        # the state is stable with a margin, an eigen-solve only when it is not)
-        rf = float(np.abs(f.reshape(-1)[prob.free_flat]).max()) if prob.free_count else 0.0
-        verdict = stability_of(system, prob, x, rf, settings.linear_solver)
-        stable = {"stable": True, "unstable": False}.get(verdict.verdict)
-    warnings: list[str] = []
-    if converged:
-        # the final state itself, whatever path led to it: never a non-finite or absurdly strained one
-        failure, warning = trust_check(system, x, f)
-        if failure or not np.isfinite(final_res):
-            converged = False
-            reason = f"diverged: the final state is not plausible: {failure or 'the residual is not finite'}"
-        elif warning:
-            warnings.append(warning)
-    if converged:
-        reason = (f"converged: {prob.describe(final_res, settings.tol)} after {iterations} iterations "
-                  f"in {increments} increment{'s' if increments != 1 else ''}"
-                  + (f" ({cutbacks} cut-backs)" if cutbacks else "")
-                  + (f" ({softs} with axial-stiffness continuation)" if softs else ""))
-        if verdict is not None and verdict.verdict != "stable":
-            reason += (f"; {verdict.verdict.upper()}: lowest eigenvalue of the free Hessian "
-                       f"{verdict.lowest:.3g} N/m (zero within {verdict.threshold:.2g}): {verdict.words}")
-        elif stable is False:
-            reason += ("; UNSTABLE equilibrium: the Hessian has negative eigenvalues (a straight compressed "
-                       "member? give an imperfection to set the buckling direction)")
-    if settings.observer is not None:
-        settings.observer(iterations, x, final_res)
-    status = ((Status.ROUND_OFF if final_res > settings.tol else Status.CONVERGED) if converged
-              else Status.DIVERGED if reason.startswith("diverged")
-              else Status.IMPLAUSIBLE if reason.startswith(IMPLAUSIBLE) else Status.NOT_CONVERGED)
-    report = Report(solver="newton", converged=converged, reason=reason, iterations=iterations,
-                    residual=final_res, wall_s=clock.elapsed, history={"residual": np.asarray(hist)},
-                    diverged=status is Status.DIVERGED, increments=increments, stable=stable,
-                    warnings=warnings, stability=verdict, status=status)
-    return final_state(model, x), report
+        converged, reason, x, iterations, res, stable = _lag_friction(
+            system, prob, x0, x, settings, hist, iterations, step_cap, moving, 1e-3 * settings.tol ** 0.5 * span)
+    path = dict(iterations=iterations, increments=increments, cutbacks=cutbacks, softs=softs)
+    return _finish(system, prob, settings, x, converged, reason, res, stable, hist, path, clock)
