@@ -292,6 +292,96 @@ def check_expectations(stage: Stage, ctx: Context, r: StageResult) -> list[str]:
     return out
 
 
+def _limit_reason(j: int, N: int, lp, stage_factor: float) -> str:
+    """The snap reason of a limit point or bifurcation (physics.stability.LimitPoint) passed in increment j of N."""
+    return ((f"increment {j}/{N}: " if N > 1 else "")
+            + f"the stable path from the increment's start ends at a {lp.kind} at {100 * lp.factor:.5g} % of its "
+              f"load change (stage load factor {stage_factor:.6g}), and the structure "
+            + ("snapped through to another equilibrium" if lp.kind == "limit point"
+               else "left the branch, which goes on unstable, for another")
+            + "; beyond it the path is not traced (an arclength stage traces it)")
+
+
+def _history(hist: dict[str, list], ends: list[int]) -> dict[str, np.ndarray]:
+    """A stage's solver history from its increments' (the residuals, where each increment ends, and the load
+    factors of an arc-length path and the kinetic energies of an explicit solver where there are any)."""
+    history = {"residual": np.concatenate(hist["residual"]), "increment_end": np.asarray(ends, np.int64)}
+    if hist.get("load_factor"):
+        history["load_factor"] = np.concatenate(hist["load_factor"])
+    ke = np.concatenate(hist["kinetic_energy"])
+    if ke.size:
+        history["kinetic_energy"] = ke
+    return history
+
+
+def _converged_warnings(r: StageResult, stage, checks, res, model, unstable: list[int], N: int,
+                        verdict: str) -> list[str]:
+    """A converged stage's warnings on its result: utilisation, design strength, unstable increments, a snap,
+    and the stability verdict of its final state."""
+    out = utilisation_warnings(r.max_utilisation, res.hinge_utilisation, model, res.joint_utilisation)
+    if r.max_design_utilisation > 1.0:
+        from .tables import util_text
+
+        out.append(f"max design utilisation {util_text(r.max_design_utilisation)} > 1 "
+                   f"(EN 1995-1-1, {stage.duration}, {checks.design.governing}): the design strength is exceeded")
+    if unstable:
+        out.append(_unstable_warning(unstable, N))
+    if r.snapped:
+        out.append(f"SNAPPED through: {r.snap_reason}")
+    if verdict:
+        out.append(verdict)
+    return out
+
+
+def _jump(method: str, before: Context, ctx: Context, start: State, state: State, settings, j: int,
+          N: int) -> tuple[str, tuple[float, str] | None]:
+    """(snap reason or "", (stage load factor, kind) of a limit point passed or None) of increment j of N,
+    solved from ``start`` (the context ``before``) to ``state`` (``ctx``). A Newton load increment's limit
+    points and bifurcations: the stable branch from its start, bisected where the Hessian stops being
+    positive definite (physics.stability.limit_point); then any stage but a traced (arc-length) path: a
+    jump of the state out of proportion to the change (``_snap_through``)."""
+    if method == "newton" and _load_change_only(before, ctx):
+        lp = limit_point(ctx.model, ctx.supports, before.loads, ctx.loads, start, state, settings)
+        if lp is not None:
+            factor = (j - 1 + lp.factor) / N
+            return _limit_reason(j, N, lp, factor), (factor, lp.kind)
+    if method != "arclength":  # a traced path does not jump
+        snap = _snap_through(before, ctx, start, state)
+        if snap:
+            return (f"increment {j}/{N}: " if N > 1 else "") + snap, None
+    return "", None
+
+
+def _floor_words(residual: float, tol: float) -> str:
+    """The warning of a stage that converged at the round-off floor of its forces, far above its tol."""
+    return (f"converged at the round-off floor of its forces, a relative residual of about {residual:.0e}, not "
+            f"at the stage's tol {tol:.0e}: a tighter tol is not reachable in double precision at this resolution")
+
+
+def _stage_result(index: int, name: str, report: Report, ctx0: Context, ctx: Context, x: np.ndarray, d,
+                  res, gap, rec: "_Recorder", snapped: int, snap_reason: str) -> StageResult:
+    """The StageResult of a stage solved from ``ctx0`` to ``ctx`` (final positions x, directors d), with the
+    outputs ``res`` (physics.evaluate) and clearance ``gap`` of its final state and the recorded frames."""
+    disp = np.linalg.norm(x - ctx0.position, axis=1)
+    reac = np.linalg.norm(res.reactions, axis=1)
+    empty = np.zeros((0, ctx.model.node_count, 3))
+    return StageResult(
+        index=index, name=name, report=report,
+        frames_positions=np.asarray(rec.positions) if rec.positions else empty,
+        frames_director=np.asarray(rec.directors) if rec.directors else None,
+        frames_iteration=np.asarray(rec.iteration, np.int64), frames_increment=np.asarray(rec.increment, np.int64),
+        final_positions=x, reactions=res.reactions, axial_force=res.bar_axial_force,
+        bending_moment=res.hinge_bending_moment, max_displacement=float(disp.max()),
+        max_reaction=float(reac.max()) if reac.size else 0.0, max_utilisation=res.max_utilisation,
+        supports=ctx.supports, loads=ctx.loads, model=ctx.model,
+        final_director=d if ctx.model.framed else None,
+        hinge_moment=res.hinge_moment if ctx.model.framed else None,
+        hinge_utilisation=res.hinge_utilisation, clamp_moment=res.clamp_bending_moment,
+        joint_moment=res.joint_moment, joint_utilisation=res.joint_utilisation,
+        snapped=snapped, snap_reason=snap_reason, clearance=gap,
+        contact_force=res.contact_force if ctx.model.contact is not None and ctx.model.contact.enabled else None)
+
+
 def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
               progress: Callable[[Event], None] | None = None) -> tuple[StageResult, Context]:
     """Solve one stage from the context at its start; returns its result and the context at its end."""
@@ -333,25 +423,10 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         if "load_factor" in rep.history:  # an arc-length path: the load factor of every recorded point
             hist.setdefault("load_factor", []).append(np.asarray(rep.history["load_factor"], float))
         ends.append(sum(len(h) for h in hist["residual"]))
-        if rep.converged and not snapped and plan.method == "newton" and _load_change_only(before, ctx):
-            # limit points and bifurcations on the load path: the stable branch from the increment's start,
-            # bisected where the Hessian stops being positive definite (physics.stability.limit_point)
-            lp = limit_point(ctx.model, ctx.supports, before.loads, ctx.loads,
-                             State(position=np.array(start, copy=True), director=d), state, settings)
-            if lp is not None:
-                limit = ((j - 1 + lp.factor) / N, lp.kind)
-                snapped = j
-                snap_reason = ((f"increment {j}/{N}: " if N > 1 else "")
-                               + f"the stable path from the increment's start ends at a {lp.kind} at "
-                                 f"{100 * lp.factor:.5g} % of its load change (stage load factor "
-                                 f"{limit[0]:.6g}), and the structure "
-                               + ("snapped through to another equilibrium" if lp.kind == "limit point"
-                                  else "left the branch, which goes on unstable, for another")
-                               + "; beyond it the path is not traced (an arclength stage traces it)")
-        if rep.converged and not snapped and plan.method != "arclength":  # a traced path does not jump
-            snap = _snap_through(before, ctx, State(position=np.array(start, copy=True), director=d), state)
-            if snap:
-                snapped, snap_reason = j, (f"increment {j}/{N}: " if N > 1 else "") + snap
+        if rep.converged and not snapped:
+            snap_reason, lf = _jump(plan.method, before, ctx, State(position=np.array(start, copy=True), director=d),
+                                    state, settings, j, N)
+            snapped, limit = (j if snap_reason else 0), (lf or limit)
         before = ctx
         if rep.converged:
             good = (state.position, state.director, j)
@@ -372,9 +447,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         if rep.status is Status.ROUND_OFF and rep.residual > 100 * settings.tol and not floor_said:
             # said once per stage: the tol asked for is far below what the forces can resolve
             floor_said = True
-            warnings.append(f"converged at the round-off floor of its forces, a relative residual of about "
-                            f"{rep.residual:.0e}, not at the stage's tol {settings.tol:.0e}: a tighter tol is not "
-                            f"reachable in double precision at this resolution")
+            warnings.append(_floor_words(rep.residual, settings.tol))
         if progress:
             progress(Event("increment", index, stage.name, len(loaded.spec.stages), increment=j, increments=N,
                            converged=rep.converged, iterations=rep.iterations, residual=rep.residual))
@@ -389,33 +462,10 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
         if bad:  # whatever the solver said: a non-finite result is never a converged stage
             converged, reason, status = False, f"diverged: the final state has non-finite {bad} (NaN or inf)", \
                 Status.DIVERGED
-    disp = np.linalg.norm(x - ctx0.position, axis=1)
-    reac = np.linalg.norm(res.reactions, axis=1)
-    history = {"residual": np.concatenate(hist["residual"]), "increment_end": np.asarray(ends, np.int64)}
-    if hist.get("load_factor"):
-        history["load_factor"] = np.concatenate(hist["load_factor"])
-    ke = np.concatenate(hist["kinetic_energy"])
-    if ke.size:
-        history["kinetic_energy"] = ke
-    empty = np.zeros((0, ctx.model.node_count, 3))
-    r = StageResult(
-        index=index, name=stage.name,
-        report=Report(solver=plan.method, converged=bool(converged), reason=reason, iterations=int(iterations),
-                      residual=float(residual), wall_s=float(wall), history=history, increments=N,
-                      diverged=status is Status.DIVERGED, status=status),
-        frames_positions=np.asarray(rec.positions) if rec.positions else empty,
-        frames_director=np.asarray(rec.directors) if rec.directors else None,
-        frames_iteration=np.asarray(rec.iteration, np.int64), frames_increment=np.asarray(rec.increment, np.int64),
-        final_positions=x, reactions=res.reactions, axial_force=res.bar_axial_force,
-        bending_moment=res.hinge_bending_moment, max_displacement=float(disp.max()),
-        max_reaction=float(reac.max()) if reac.size else 0.0, max_utilisation=res.max_utilisation,
-        supports=ctx.supports, loads=ctx.loads, model=ctx.model,
-        final_director=d if ctx.model.framed else None,
-        hinge_moment=res.hinge_moment if ctx.model.framed else None,
-        hinge_utilisation=res.hinge_utilisation, clamp_moment=res.clamp_bending_moment,
-        joint_moment=res.joint_moment, joint_utilisation=res.joint_utilisation,
-        snapped=snapped, snap_reason=snap_reason, clearance=gap,
-        contact_force=res.contact_force if ctx.model.contact is not None and ctx.model.contact.enabled else None)
+    report = Report(solver=plan.method, converged=bool(converged), reason=reason, iterations=int(iterations),
+                    residual=float(residual), wall_s=float(wall), history=_history(hist, ends), increments=N,
+                    diverged=status is Status.DIVERGED, status=status)
+    r = _stage_result(index, stage.name, report, ctx0, ctx, x, d, res, gap, rec, snapped, snap_reason)
     r.limit_factor, r.limit_kind = limit
     r.checks = checks
     r.frames_axial_force, r.frames_bending_moment = _frame_forces(stage, ctx0, index, N, rec, ctx.model)
@@ -424,20 +474,7 @@ def run_stage(loaded: LoadedScenario, index: int, ctx0: Context,
     r.failures = check_expectations(stage, ctx, r) if converged else []
     verdict = _stability_verdict(r, stab if converged else None, stage.accept)
     if converged:
-        r.warnings = _dedupe(warnings) + utilisation_warnings(r.max_utilisation, res.hinge_utilisation, ctx.model,
-                                                             res.joint_utilisation)
-        if r.max_design_utilisation > 1.0:
-            from .tables import util_text
-
-            r.warnings.append(f"max design utilisation {util_text(r.max_design_utilisation)} > 1 "
-                              f"(EN 1995-1-1, {stage.duration}, {checks.design.governing}): the design strength "
-                              f"is exceeded")
-        if unstable:
-            r.warnings.append(_unstable_warning(unstable, N))
-        if snapped:
-            r.warnings.append(f"SNAPPED through: {snap_reason}")
-        if verdict:
-            r.warnings.append(verdict)
+        r.warnings = _dedupe(warnings) + _converged_warnings(r, stage, checks, res, ctx.model, unstable, N, verdict)
     if gap is not None and gap["gap"] < 0:
         r.warnings.append(clash_words(gap) + ("" if ctx.model.contact is not None and ctx.model.contact.enabled
                                               else " (contact is off for this scene)"))
