@@ -77,8 +77,6 @@ identical datasets; only the ``created`` and ``wall_s`` attributes differ.
 
 from __future__ import annotations
 
-import json
-
 import contextlib
 import datetime as _dt
 import json
@@ -294,6 +292,94 @@ def check_run(path: str | Path) -> None:
         raise OutputError(path, f"damaged or unreadable HDF5 file ({type(e).__name__}: {e})") from None
 
 
+def _stage_attrs(a, r) -> None:
+    """A stage's attributes: its solve (reason, iterations, ...), key figures, snap, warnings, settings,
+    stability verdict and clearance."""
+    for k in ("name", "index", "solver", "converged", "reason", "iterations", "residual", "wall_s",
+              "increments", "passed"):
+        a[k] = getattr(r, k)
+    a["failures"] = "\n".join(r.failures)
+    a["max_displacement"] = r.max_displacement
+    a["max_reaction"] = r.max_reaction
+    a["max_utilisation"] = r.max_utilisation
+    a["snapped"] = int(getattr(r, "snapped", 0))  # the increment that snapped through, 0: none
+    if getattr(r, "limit_kind", ""):  # a limit point or bifurcation passed: its stage load factor
+        a["limit_load_factor"] = float(r.limit_factor)
+        a["limit_kind"] = r.limit_kind
+    if getattr(r, "snap_reason", ""):
+        a["snap_reason"] = r.snap_reason
+    a["warnings"] = "\n".join(getattr(r, "warnings", ()) or ())
+    a["settings"] = json.dumps(getattr(r, "settings", {}) or {}, sort_keys=True)
+    if getattr(r, "stability", ""):  # which equilibrium (physics.stability): verdict, lowest eigenvalues [N/m]
+        a["stability"] = r.stability
+        a["lowest_eigenvalues"] = np.asarray(r.lowest_eigenvalues, float)
+        a["stability_threshold"] = float(r.stability_threshold)
+        if r.stability_words:
+            a["stability_mode"] = r.stability_words
+    c = getattr(r, "clearance", None)
+    if c is not None:  # the smallest gap between bodies [m] (inf: nothing near) and where, as JSON
+        a["min_clearance"] = float(c["gap"])
+        a["clearance"] = json.dumps({k: v for k, v in c.items() if k != "gap"})
+
+
+def _checks(fi, a, checks) -> None:
+    """The engineering checks of a stage (sequencer.checks, physics.design): per rod its mean axial stress,
+    peak bending stress and class (bows and strings), and the EN 1995-1-1 design utilisation beside the
+    characteristic one."""
+    seg = checks.segments  # per rod: mean axial stress, peak bending stress, class (bows and strings)
+    _ds(fi, "rod_axial_stress", seg.rod_axial_stress)
+    _ds(fi, "rod_bending_stress", seg.rod_bending_stress)
+    _ds(fi, "rod_class", seg.rod_class)
+    a["segment_classes"] = ",".join(seg.names)
+    a["segment_counts"] = json.dumps(seg.counts())
+    a["segment_ratio"] = float(seg.ratio)
+    des = checks.design
+    if des is not None:  # EN 1995-1-1 design utilisation, beside the characteristic one
+        a["design_duration"] = des.duration
+        a["max_design_utilisation"] = des.max_utilisation
+        a["design_governing"] = des.governing
+        _ds(fi, "hinge_design_utilisation", des.hinge_utilisation)
+        _ds(fi, "hinge_design_interaction", des.hinge_interaction)
+        _ds(fi, "hinge_design_torsion", des.hinge_torsion)
+        _ds(fi, "bar_design_utilisation", des.bar_utilisation)
+        if des.joint_utilisation.size:
+            _ds(fi, "joint_design_utilisation", des.joint_utilisation)
+
+
+def _supports_loads_model(g, r) -> None:
+    """A stage's supports (with its obstacles), loads and the model arrays that change between stages."""
+    s = g.create_group("supports")
+    sup = r.supports
+    _ds(s, "fixed", sup.fixed)
+    _ds(s, "target", sup.target)
+    _ds(s, "clamp_nodes", sup.clamp_nodes)
+    _ds(s, "clamp_tangent", sup.clamp_tangent)
+    if r.model.framed:
+        _ds(s, "clamp_normal", sup.clamp_normal)
+        _ds(s, "fork_nodes", sup.fork_nodes)
+    obstacles = getattr(sup, "obstacles", ())
+    if obstacles:  # rigid contact partners: kind 0 plane, 1 cylinder, 2 box (physics.contact.Obstacle)
+        kinds = {"plane": 0, "cylinder": 1, "box": 2}
+        _ds(s, "obstacle_kind", np.array([kinds[o.kind] for o in obstacles], np.int64))
+        _ds(s, "obstacle_point", np.array([o.point for o in obstacles], float))
+        _ds(s, "obstacle_normal", np.array([o.normal for o in obstacles], float))
+        _ds(s, "obstacle_radius", np.array([o.radius for o in obstacles], float))
+        _ds(s, "obstacle_half_size", np.array([o.half_size for o in obstacles], float))
+        _ds(s, "obstacle_axes", np.array([o.axes for o in obstacles], float))
+    lo = g.create_group("loads")
+    _ds(lo, "force", r.loads.force)
+    _ds(lo, "gravity", r.loads.gravity)
+    if getattr(r.loads, "moment_count", 0):  # moments at rod ends [N m] (physics.terms.moments)
+        _ds(lo, "moment_nodes", r.loads.moment_nodes)
+        _ds(lo, "moment", r.loads.moment)
+    m = g.create_group("model")
+    for k in ("bar_nodes", "bar_rest_length", "bar_active", "bar_tension_only", "link_nodes", "link_active",
+              "node_mass"):
+        _ds(m, k, getattr(r.model, k))
+    if r.model.joint_count:  # rigid frame joints (A, B, B2, C): which rods are spliced, where joint values sit
+        _ds(m, "joint_nodes", r.model.joint_nodes)
+
+
 class RunWriter:
     """Writes a run stage by stage. ``keep_stages``: resume, keeping that many stages of an existing file.
 
@@ -393,31 +479,7 @@ class RunWriter:
     def _write_stage(self, r) -> None:
         g = self.f["stages"].create_group(stage_key(r.index, r.name))
         a = g.attrs
-        for k in ("name", "index", "solver", "converged", "reason", "iterations", "residual", "wall_s",
-                  "increments", "passed"):
-            a[k] = getattr(r, k)
-        a["failures"] = "\n".join(r.failures)
-        a["max_displacement"] = r.max_displacement
-        a["max_reaction"] = r.max_reaction
-        a["max_utilisation"] = r.max_utilisation
-        a["snapped"] = int(getattr(r, "snapped", 0))  # the increment that snapped through, 0: none
-        if getattr(r, "limit_kind", ""):  # a limit point or bifurcation passed: its stage load factor
-            a["limit_load_factor"] = float(r.limit_factor)
-            a["limit_kind"] = r.limit_kind
-        if getattr(r, "snap_reason", ""):
-            a["snap_reason"] = r.snap_reason
-        a["warnings"] = "\n".join(getattr(r, "warnings", ()) or ())
-        a["settings"] = json.dumps(getattr(r, "settings", {}) or {}, sort_keys=True)
-        if getattr(r, "stability", ""):  # which equilibrium (physics.stability): verdict, lowest eigenvalues [N/m]
-            a["stability"] = r.stability
-            a["lowest_eigenvalues"] = np.asarray(r.lowest_eigenvalues, float)
-            a["stability_threshold"] = float(r.stability_threshold)
-            if r.stability_words:
-                a["stability_mode"] = r.stability_words
-        c = getattr(r, "clearance", None)
-        if c is not None:  # the smallest gap between bodies [m] (inf: nothing near) and where, as JSON
-            a["min_clearance"] = float(c["gap"])
-            a["clearance"] = json.dumps({k: v for k, v in c.items() if k != "gap"})
+        _stage_attrs(a, r)
         fr = g.create_group("frames")
         _ds(fr, "positions", r.frames_positions, compress=True)
         _ds(fr, "iteration", r.frames_iteration)
@@ -442,26 +504,8 @@ class RunWriter:
         if getattr(r, "joint_moment", None) is not None:  # rigid frame joints (splices of framed rods)
             _ds(fi, "joint_moment", r.joint_moment)
             _ds(fi, "joint_utilisation", r.joint_utilisation)
-        checks = getattr(r, "checks", None)
-        if checks is not None:  # engineering checks (sequencer.checks, physics.design)
-            seg = checks.segments  # per rod: mean axial stress, peak bending stress, class (bows and strings)
-            _ds(fi, "rod_axial_stress", seg.rod_axial_stress)
-            _ds(fi, "rod_bending_stress", seg.rod_bending_stress)
-            _ds(fi, "rod_class", seg.rod_class)
-            a["segment_classes"] = ",".join(seg.names)
-            a["segment_counts"] = json.dumps(seg.counts())
-            a["segment_ratio"] = float(seg.ratio)
-            des = checks.design
-            if des is not None:  # EN 1995-1-1 design utilisation, beside the characteristic one
-                a["design_duration"] = des.duration
-                a["max_design_utilisation"] = des.max_utilisation
-                a["design_governing"] = des.governing
-                _ds(fi, "hinge_design_utilisation", des.hinge_utilisation)
-                _ds(fi, "hinge_design_interaction", des.hinge_interaction)
-                _ds(fi, "hinge_design_torsion", des.hinge_torsion)
-                _ds(fi, "bar_design_utilisation", des.bar_utilisation)
-                if des.joint_utilisation.size:
-                    _ds(fi, "joint_design_utilisation", des.joint_utilisation)
+        if getattr(r, "checks", None) is not None:  # engineering checks (sequencer.checks, physics.design)
+            _checks(fi, a, r.checks)
         if getattr(r, "mode", None) is not None:  # the first mode of a state that is not stable (rows, 3)
             _ds(fi, "mode", r.mode)
         if getattr(r, "buckling_factors", None) is not None:  # linear buckling (physics.stability.buckling)
@@ -475,36 +519,7 @@ class RunWriter:
             _ds(fi, "hinge_moment", r.hinge_moment)
             if r.frames_director is not None:
                 _ds(fr, "director", r.frames_director, compress=True)
-        s = g.create_group("supports")
-        sup = r.supports
-        _ds(s, "fixed", sup.fixed)
-        _ds(s, "target", sup.target)
-        _ds(s, "clamp_nodes", sup.clamp_nodes)
-        _ds(s, "clamp_tangent", sup.clamp_tangent)
-        if r.model.framed:
-            _ds(s, "clamp_normal", sup.clamp_normal)
-            _ds(s, "fork_nodes", sup.fork_nodes)
-        obstacles = getattr(sup, "obstacles", ())
-        if obstacles:  # rigid contact partners: kind 0 plane, 1 cylinder, 2 box (physics.contact.Obstacle)
-            kinds = {"plane": 0, "cylinder": 1, "box": 2}
-            _ds(s, "obstacle_kind", np.array([kinds[o.kind] for o in obstacles], np.int64))
-            _ds(s, "obstacle_point", np.array([o.point for o in obstacles], float))
-            _ds(s, "obstacle_normal", np.array([o.normal for o in obstacles], float))
-            _ds(s, "obstacle_radius", np.array([o.radius for o in obstacles], float))
-            _ds(s, "obstacle_half_size", np.array([o.half_size for o in obstacles], float))
-            _ds(s, "obstacle_axes", np.array([o.axes for o in obstacles], float))
-        lo = g.create_group("loads")
-        _ds(lo, "force", r.loads.force)
-        _ds(lo, "gravity", r.loads.gravity)
-        if getattr(r.loads, "moment_count", 0):  # moments at rod ends [N m] (physics.terms.moments)
-            _ds(lo, "moment_nodes", r.loads.moment_nodes)
-            _ds(lo, "moment", r.loads.moment)
-        m = g.create_group("model")
-        for k in ("bar_nodes", "bar_rest_length", "bar_active", "bar_tension_only", "link_nodes", "link_active",
-                  "node_mass"):
-            _ds(m, k, getattr(r.model, k))
-        if r.model.joint_count:  # rigid frame joints (A, B, B2, C): which rods are spliced, where joint values sit
-            _ds(m, "joint_nodes", r.model.joint_nodes)
+        _supports_loads_model(g, r)
         a["complete"] = True
 
     def finish(self) -> None:
