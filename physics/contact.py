@@ -46,6 +46,7 @@ makes it exact to first order), and the Hessian through it is Gauss-Newton
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -693,6 +694,68 @@ class _Pairs:
 _EMPTY = _Pairs(np.zeros((0, 2), np.int64), _NONE_F, _NONE_I, _NONE_I, _NONE_F)
 
 
+def _anchor_distance(anchor: tuple, X: np.ndarray) -> float:
+    """max |X - Y| over the coordinates, Y the point of the anchor's path nearest X in the 2-norm (a bound of
+    the distance to the path in the max norm)."""
+    P0, D, DD = anchor[0], anchor[1], anchor[2]
+    Y = X.reshape(-1) - P0
+    if D is not None:
+        Y = Y - min(max(float(Y @ D) / DD, 0.0), 1.0) * D
+    return float(np.abs(Y).max(initial=0.0))
+
+
+@dataclass
+class _CertState:
+    """The certificate of a set of bodies (None: none yet), the next one's search radius [m] (0: not chosen)
+    and how many chances to make one are left out (``skip``) after one that answered next to nothing."""
+
+    cert: "_Certificate | None" = None
+    reach: float = 0.0
+    skip: int = 0
+    backoff: int = 0
+    skin: float = 0.0
+    """[m] the skin of the next neighbour list (0: not yet set)."""
+    lists: list = field(default_factory=list)
+    """The neighbour lists (``Contact._neighbours``)."""
+
+
+_SHARED: "weakref.WeakKeyDictionary[ContactBodies, dict]" = weakref.WeakKeyDictionary()
+_STATIC: "weakref.WeakKeyDictionary[ContactBodies, dict]" = weakref.WeakKeyDictionary()
+
+
+@dataclass
+class _Certificate:
+    """That nothing is near (``Contact._certify``): at ``X`` every pair but the windows' was at least ``floor``
+    apart, and a segment end moves at most ``mf`` times max |dX|; the windows: elements ``win`` (k,), the last
+    element of each's window ``win_end`` and its first beyond reach ``win_kept``."""
+
+    X: np.ndarray
+    floor: float
+    mf: float
+    win: np.ndarray
+    win_end: np.ndarray
+    win_kept: np.ndarray
+    anchors: list = field(default_factory=list)
+    """[(P0 (m,) flat, D (m,) or None, D.D, floor, move factor), ...] newest first: at every point of the
+    path P0 + a D (0 <= a <= 1; P0 alone without D) every pair was at least floor apart."""
+    reach: float = 0.0
+    """[m] its broad phase's radius: a pair it did not find was more than twice that apart."""
+    seg: np.ndarray = None
+    """(p, 2) the segment pairs it found, and (u, 2) the vertex-face pairs."""
+    pt: np.ndarray = None
+    every: bool = False
+    """It found every pair that is not excluded."""
+    all: tuple | None = None
+    """(segment pairs, vertex-face pairs): every pair that is not excluded, the windows' too (None: too many
+    to list)."""
+    hits: int = 0
+    """The queries it answered."""
+    short: bool = False
+    """A query failed on the far floor (the bodies moved too far for it)."""
+    by_radius: bool = False
+    """The floor is the broad phase's radius (not a pair's gap): a wider search would raise it."""
+
+
 class Contact:
     """The contact energy of a model's bodies and the obstacles of its supports (see the module docstring).
 
@@ -716,7 +779,12 @@ class Contact:
         self.settings = settings or ContactSettings()
         self.n = model.node_count
         self.edge_rest_length = model.edge_rest_length if model.edge_rest_length is not None else np.zeros(0)
-        self.dofs = _segment_dofs(bodies, self.n)
+        # what follows from the bodies alone, made once for them (a solve makes a system, so a contact term,
+        # per increment)
+        static = _STATIC.setdefault(bodies, {})
+        if (self.n, self.settings.self_contact) not in static:
+            static[(self.n, self.settings.self_contact)] = self._static()
+        self.__dict__.update(static[(self.n, self.settings.self_contact)])
         r = bodies.segment_radius
         self.r_max = float(r.max()) if r.size else 0.0
         self.g_hat_rel = float(self.settings.activation)
@@ -726,14 +794,23 @@ class Contact:
         """Project each pair's Hessian to positive semi-definite (off only to test the exact Hessian)."""
         self._cache_key = None
         self._cache = None
+        self._cache_obstacle_gap = np.inf
         self._joints = bodies.joint_table
         # neighbour lists (Verlet's skin): the segment pairs within ``skin`` of touching at a reference
         # configuration, each valid while no segment end has moved more than a quarter of the skin since;
         # the last few are kept, since a line search evaluates points on both sides of where it started
-        seg = bodies.segment_arc[:, 1] - bodies.segment_arc[:, 0]
-        self.skin_min = max(2.0 * self.r_max, 0.1 * float(np.median(seg)) if seg.size else 0.0, 1e-12)
-        self.skin = self.skin_min
-        self._lists: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self.skin_min = max(2.0 * self.r_max, self.skin_seg, 1e-12)
+        # nothing near: a certificate (``_certify``) that no pair can be within its activation distance,
+        # checked by a comparison of coordinates and the turn of the rods (``_nothing_near``); it and the
+        # neighbour lists are shared by the contact terms of one set of bodies with the same obstacles and
+        # options
+        key = (self.g_hat_rel, self.settings.self_contact, self.vertex_held.tobytes(),
+               tuple((o.kind, o.point.tobytes(), o.normal.tobytes(), o.radius, o.half_size.tobytes(),
+                      o.axes.tobytes()) for o in self.obstacles))
+        self._cs = _SHARED.setdefault(bodies, {}).setdefault(key, _CertState())
+        if not self._cs.skin:
+            self._cs.skin = self.skin_min
+        self._lists: list[tuple[np.ndarray, np.ndarray, float]] = self._cs.lists
         self.list_skin = self.skin
         """The skin of the neighbour list last returned by ``_neighbours``."""
         self.list_floor = -np.inf
@@ -743,21 +820,26 @@ class Contact:
         self.list_moved = 0.0
         """[m] how far a segment end has moved at most from that list's reference."""
         self._obstacle_gap = np.inf
-        # nothing near: coordinates X_far at which every gap was at least floor_far, so that at any X
-        # whose coordinates differ by at most d no gap is below floor_far - 2 move_factor d (a segment end
-        # moves at most sqrt(3) d with its nodes, and a ribbon's offset turns with its director and
-        # tangent by at most sqrt(3) d (1 + 4 / l) per unit offset, l its shortest segment)
-        self._far: tuple[np.ndarray, float] | None = None
-        off = float(np.abs(bodies.segment_offset).max(initial=0.0))
-        l_min = float(np.min(seg)) if seg.size else 1.0
-        self.move_factor = float(np.sqrt(3.0) * (1.0 + off * (1.0 + 4.0 / max(0.5 * l_min, 1e-12))))
+        self._turn_cache: dict = {}
+
+    @property
+    def skin(self) -> float:
+        """[m] the skin of the next neighbour list."""
+        return self._cs.skin
+
+    @skin.setter
+    def skin(self, value: float) -> None:
+        self._cs.skin = value
 
     # ------------------------------------------------------------ pairs
-    def _broad(self, ends: np.ndarray, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _broad(self, ends: np.ndarray, reach: np.ndarray, straight: bool = True,
+               window: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Segment pairs (p, 2) and (vertex, face triangle) pairs (u, 2) whose boxes over the segment ends
         ``ends`` (s, m, 3: one configuration, or two side by side for a swept path), grown by ``reach`` (s,),
         overlap and that are not excluded. The search runs over elements (a tube's segment, a ribbon's frame
-        edge with all its fibres and faces), then over the parts of the element pairs it finds."""
+        edge with all its fibres and faces), then over the parts of the element pairs it finds. ``straight``:
+        leave out the pairs of one chain that the chain's turn holds apart (``_straight_enough``; one
+        configuration only); ``window`` (e,): leave out the pairs of elements e < f <= window[e] of one rod."""
         from scipy.spatial import cKDTree
 
         b = self.bodies
@@ -777,9 +859,13 @@ class Contact:
             ea, eb = E[:, 0], E[:, 1]
             E = E[np.all((lo[ea] <= hi[eb]) & (lo[eb] <= hi[ea]), axis=1)]
         rep = S[:, 0]
+        if E.size and window is not None:
+            # not the pairs of elements e < f <= window[e] of one rod (the certificate's windows)
+            lo_e, hi_e = E.min(axis=1), E.max(axis=1)
+            E = E[(self.el_rod[lo_e] != self.el_rod[hi_e]) | (hi_e > window[lo_e])]
         if E.size:
             E = E[self._keep(rep[E[:, 0]], rep[E[:, 1]])]
-        if E.size and ends.shape[1] == 2:
+        if E.size and ends.shape[1] == 2 and straight:
             # the rule of straight chains on the centrelines, with the elements' half widths (of one
             # configuration only: along a path from one to another a chain straight at both ends may fold)
             centre_ends = (ends[Sc] * valid[:, :, None, None]).sum(axis=1) / valid.sum(axis=1)[:, None, None]
@@ -929,32 +1015,301 @@ class Contact:
         J[:, 6:12, 7:14] = fr.J[j].reshape(k, 6, 7)
         return J, np.concatenate([self.dofs[i], self.dofs[j]], axis=1)
 
-    def _far_floor(self, X: np.ndarray) -> float:
-        """A lower bound of every gap at X from the last state where nothing was near (-inf without one)."""
-        if self._far is None or self._far[0].shape != X.shape:
-            return -np.inf
-        X_far, floor = self._far
-        return floor - 2.0 * self.move_factor * float(np.abs(X - X_far).max(initial=0.0))
-
-    def pairs(self, X: np.ndarray) -> _Pairs:
-        """The pairs closer than their activation distance at X."""
-        reach = 2.0 * self.g_hat_rel * self.r_max
-        if self._far_floor(X) > reach:
-            return _EMPTY  # nothing within reach, known from one comparison of coordinates
+    def pairs(self, X: np.ndarray, certify: bool = False) -> _Pairs:
+        """The pairs closer than their activation distance at X; ``certify``: where none is, a new certificate
+        of that (asked for at Newton's iterates, whose derivatives are taken, not at every point a line
+        search tries: the next iterates lie near the last, a point tried and refused may lie far off)."""
+        if self._nothing_near(X):
+            return _EMPTY  # nothing within reach, known from the certificate
         key = X.tobytes() if X.size < 4096 else None
         if key is not None and key == self._cache_key:
+            if certify and self._cache.empty and (self._cs.cert is None or self._cs.cert.X.shape != X.shape
+                                                  or not np.array_equal(self._cs.cert.X, X)):
+                self._certify(X, _Frame(self.bodies, X, self.n, self.edge_rest_length, jacobian=False).ends,
+                              self._cache_obstacle_gap)
             return self._cache
         fr = _Frame(self.bodies, X, self.n, self.edge_rest_length, jacobian=False)
         out = self._pairs_at(fr.ends)
-        if out.empty:
-            # every gap at X: listed pairs above the list's floor, the others beyond its skin less twice the
-            # ends' move since its reference, the obstacles' as measured
-            floor = min(self.list_floor, self.list_skin - 2.0 * self.list_moved, self._obstacle_gap)
-            if floor > 2.0 * reach:
-                self._far = (np.array(X, copy=True), floor)
+        if out.empty and certify:
+            if self._cs.skip:
+                self._cs.skip -= 1
+            else:
+                self._certify(X, fr.ends, self._obstacle_gap)
         if key is not None:
-            self._cache_key, self._cache = key, out
+            self._cache_key, self._cache, self._cache_obstacle_gap = key, out, self._obstacle_gap
         return out
+
+    # ------------------------------------------------------------ nothing near: the certificate
+    def _static(self) -> dict:
+        """The attributes that follow from the bodies (and the node count, and whether a rod touches itself):
+        the stencils' dofs, the segments' typical length and the elements' chains (``_chain_setup``)."""
+        b = self.bodies
+        seg = b.segment_arc[:, 1] - b.segment_arc[:, 0]
+        before = dict(self.__dict__)
+        self.dofs = _segment_dofs(b, self.n)
+        self.skin_seg = 0.1 * float(np.median(seg)) if seg.size else 0.0
+        self._chain_setup()
+        return {k: v for k, v in self.__dict__.items() if k not in before}
+
+    def _chain_setup(self) -> None:
+        """The elements of each rod in order (a tube's segment, a ribbon's frame edge: its centreline nodes) for
+        the windows of the certificate: ``el_kept`` the first element beyond the reach of each (the first a
+        pair with it is not excluded; after its rod's last element: none), ``el_last`` the last element a
+        window may reach (its rod's last; itself on a closed rod, whose pairs the far floor covers)."""
+        b = self.bodies
+        first = b.element_segments[:, 0]
+        rod = b.segment_rod[first]
+        ne = first.size
+        self.el_nodes = b.segment_nodes[first]
+        self.el_rod = rod
+        self.el_next = np.zeros(max(ne - 1, 0), bool)
+        if ne > 1:
+            self.el_next = rod[:-1] == rod[1:]
+        arc = b.segment_arc[first]
+        reach = b.segment_reach[first]
+        stride = 2.0 * float(arc.max() + reach.max()) + 1.0 if ne else 1.0
+        key = rod * stride + arc[:, 0]
+        # the first element whose arc gap to e exceeds the reach (one at the reach within round-off counts too)
+        self.el_kept = np.searchsorted(key, rod * stride + arc[:, 1] + reach - 1e-9 * stride, side="right")
+        last = np.searchsorted(rod, rod, side="right") - 1
+        closed = np.asarray(self.model.rod_closed, bool)[rod] if ne else np.zeros(0, bool)
+        ordered = bool(np.all(np.diff(key) > 0)) if ne > 1 else True
+        self.el_last = np.where(closed | (not ordered) | (not self.settings.self_contact), np.arange(ne), last)
+        # a pair of one rod's fibre points is no closer than their centreline points less both offsets
+        self.el_floor = 2.0 * b.element_half_width + 2.0 * b.segment_radius[first]
+        self.el_ribbon = b.element_half_width > 0
+        self.offset_max = float(np.abs(b.segment_offset).max(initial=0.0))
+
+    def _turns(self, X: np.ndarray):
+        """(t (e, 3) unit tangents, L (e,) lengths, C (e,) the turn summed along each rod from its start) of
+        the elements' centrelines at X; the last few kept (a line search returns to the points it left)."""
+        key = X.tobytes() if X.size < 4096 else None
+        hit = self._turn_cache.get(key) if key is not None else None
+        if hit is not None:
+            return hit
+        P = X[self.el_nodes]
+        e = P[:, 1] - P[:, 0]
+        L = np.sqrt(np.einsum("ij,ij->i", e, e))
+        t = e / np.maximum(L, 1e-300)[:, None]
+        c = np.einsum("ij,ij->i", t[:-1], t[1:])
+        turn = np.where(self.el_next, np.arccos(np.clip(c, -1.0, 1.0)), 0.0)
+        out = (t, L, np.concatenate([[0.0], np.cumsum(turn)]))
+        if key is not None:
+            if len(self._turn_cache) >= 4:
+                self._turn_cache.pop(next(iter(self._turn_cache)))
+            self._turn_cache[key] = out
+        return out
+
+    def _move_factor(self, L: np.ndarray) -> float:
+        """How far a segment end moves at most per unit of max |dX| from a state with element lengths L: sqrt(3)
+        with its nodes, and a ribbon's offset o turns with its director (sqrt(3)) and its tangent (by at most
+        2 |d edge| / l, |d edge| <= 2 sqrt(3)), so o sqrt(3) (1 + 4 / l), l its shortest element."""
+        if not self.offset_max:
+            return float(np.sqrt(3.0))
+        l_min = float(L[self.el_ribbon].min(initial=np.inf))
+        return float(np.sqrt(3.0) * (1.0 + self.offset_max * (1.0 + 4.0 / max(l_min, 1e-300))))
+
+    def _window_gap(self, cert: "_Certificate", L: np.ndarray, phi: np.ndarray) -> float:
+        """A lower bound of the gaps of the certificate's window pairs (two elements e < f <= w(e) of one
+        rod): where the tangents of e..w(e) all lie within phi (< 90 degrees) of e's (the turn summed over
+        them), two points of e and f are at least their arc apart times cos phi (the arc of the elements
+        between e and its first element beyond reach, lengths L), less both offsets and radii."""
+        if not cert.win.size:
+            return np.inf
+        A = np.concatenate([[0.0], np.cumsum(L)])
+        s = A[cert.win_kept] - A[cert.win + 1]
+        bound = np.where(phi < 0.5 * np.pi, s * np.cos(np.minimum(phi, 0.5 * np.pi)), -np.inf)
+        return float((bound - self.el_floor[cert.win]).min())
+
+    def _nothing_near(self, X: np.ndarray, X1: np.ndarray | None = None) -> bool:
+        """Whether the certificate shows that no pair is within its activation distance at X (or anywhere on
+        the straight path from X to X1).
+
+        First against its anchors: states (or straight paths between two states) where every gap was at
+        least a floor; a gap closes by at most twice the move of a segment end, at most ``_move_factor`` d for
+        d = max |X - Y| from the nearest point Y of the anchor (along a path: the larger of its two ends',
+        the distance to a segment being convex). Then in full: the far pairs by the floor of the
+        certificate's state less twice the move from it, or else by their gaps measured (``_listed_gap``; the
+        unlisted ones by twice the broad phase's radius less twice the move), and the pairs of one rod close
+        along it (its windows) by the rod's turn at X (along a path:
+        the turn at either end plus twice the largest turn of an element's tangent from one end to the other,
+        a tangent moving along the arc between its two ends' directions). A state or path checked in full
+        becomes an anchor (the last few are kept): a line search tries points along the path just checked."""
+        c = self._cs.cert
+        if c is None or c.X.shape != X.shape:
+            return False
+        act = 2.0 * self.g_hat_rel * self.r_max
+        for k, anchor in enumerate(c.anchors):
+            d = _anchor_distance(anchor, X)
+            if X1 is not None:
+                d = max(d, _anchor_distance(anchor, X1))
+            if anchor[3] - 2.0 * anchor[4] * d > act:
+                if k:
+                    c.anchors.insert(0, c.anchors.pop(k))
+                c.hits += 1
+                return True
+        d = float(np.abs(X - c.X).max(initial=0.0))
+        if X1 is not None:
+            d = max(d, float(np.abs(X1 - c.X).max(initial=0.0)))
+        far = c.floor - 2.0 * c.mf * d
+        if far <= act:
+            # the far pairs the certificate's broad phase found, measured (the others were more than twice its
+            # radius apart at its state; with every pair listed, none)
+            unlisted = np.inf if c.every else 2.0 * c.reach - 2.0 * c.mf * d
+            if unlisted <= act:
+                c.short = True
+                return False
+            far = min(unlisted, self._listed_gap(c, X, X1))
+            if far <= act:
+                return False
+        if X1 is None:
+            _, L, C0 = self._turns(X)
+            phi = C0[c.win_end] - C0[c.win]
+        else:
+            L, phi = self._path_lengths(X, X1, c)
+        gw = self._window_gap(c, L, phi) if phi is not None else -np.inf
+        if gw <= act:
+            if c.all is None:
+                return False
+            # the rod turned too far for its windows: every pair measured (when they are few)
+            gw = self._listed_gap(c, X, X1, pairs=c.all)
+            if gw <= act:
+                return False
+        return self._anchor(c, X, X1, min(far, gw), self._move_factor(L))
+
+    def _path_lengths(self, X0: np.ndarray, X1: np.ndarray, c: "_Certificate | None" = None):
+        """(lengths, turns): a lower bound of each element's length anywhere on the straight path from X0 to
+        X1 (the shorter end's times cos(theta / 2), theta the turn of its tangent from one end to the
+        other), and a bound of the turn over each of the certificate's windows on the way (None where an
+        element turns by 45 degrees or more)."""
+        t0, L0, C0 = self._turns(X0)
+        t1, L1, C1 = self._turns(X1)
+        theta = np.arccos(np.clip(np.einsum("ij,ij->i", t0, t1), -1.0, 1.0))
+        L = np.minimum(L0, L1) * np.cos(0.5 * theta)
+        if c is None:
+            return L, None
+        big = float(theta.max(initial=0.0))
+        if big >= 0.25 * np.pi:
+            return L, None
+        return L, np.minimum(C0[c.win_end] - C0[c.win], C1[c.win_end] - C1[c.win]) + 2.0 * big
+
+    @staticmethod
+    def _anchor(c: "_Certificate", X: np.ndarray, X1: np.ndarray | None, floor: float, mf: float) -> bool:
+        """Keep X (or the path from X to X1) as the certificate's newest anchor with its floor; True."""
+        P0 = np.array(X, dtype=float, copy=True).reshape(-1)
+        D = None if X1 is None else np.asarray(X1, float).reshape(-1) - P0
+        DD = 0.0 if D is None else float(D @ D)
+        c.anchors.insert(0, (P0, D if DD > 0 else None, DD, floor, mf))
+        del c.anchors[3:]
+        c.hits += 1
+        return True
+
+    def _listed_gap(self, c: "_Certificate", X: np.ndarray, X1: np.ndarray | None = None,
+                    pairs: tuple | None = None) -> float:
+        """A lower bound of the gaps at X of the certificate's listed pairs and of the obstacles (a cheap one
+        first: the distance of two segments' midpoints less their half lengths, then their distance where that
+        is within reach); with X1, along the straight path from X to X1: at X less the largest relative move
+        of the two segments' ends (by convexity; the vertices move straight, as in ``max_step``). ``pairs``:
+        (segment pairs, vertex-face pairs) instead of the listed ones."""
+        b = self.bodies
+        r = b.segment_radius
+        ends = _Frame(b, X, self.n, self.edge_rest_length, jacobian=False).ends
+        D = None if X1 is None else _Frame(b, X1, self.n, self.edge_rest_length, jacobian=False).ends - ends
+        seg, pt = (c.seg, c.pt) if pairs is None else pairs
+        out = np.inf
+        if seg.size:
+            i, j = seg[:, 0], seg[:, 1]
+            # first a cheap bound (midpoints' distance less half lengths), then the distance where it is low
+            mid = 0.5 * (ends[:, 0] + ends[:, 1])
+            half = 0.5 * np.sqrt(np.einsum("ij,ij->i", ends[:, 1] - ends[:, 0], ends[:, 1] - ends[:, 0]))
+            dm = mid[i] - mid[j]
+            g = np.sqrt(np.einsum("ij,ij->i", dm, dm)) - half[i] - half[j] - r[i] - r[j]
+            if D is not None:
+                g -= _relative_motion(D, i, j)
+            low = np.flatnonzero(g <= 2.0 * self.g_hat_rel * self.r_max)
+            if low.size:
+                il, jl = i[low], j[low]
+                gl = segment_distance(ends[il, 0], ends[il, 1], ends[jl, 0], ends[jl, 1])[0] - r[il] - r[jl]
+                g[low] = gl if D is None else gl - _relative_motion(D, il, jl)
+            out = float(g.min())
+        if pt.size:
+            g = self._pt_gap(ends, pt)
+            out = min(out, float((g if D is None else g - self._pt_motion(D, pt)).min()))
+        if self.obstacles:
+            p = ends[b.vertex_segment, b.vertex_end][~self.vertex_held]
+            rv = r[b.vertex_segment][~self.vertex_held]
+            move = 0.0 if D is None else np.sqrt(np.einsum("ij,ij->i", *(2 * [D[b.vertex_segment, b.vertex_end]])))
+            move = move if D is None else move[~self.vertex_held]
+            for ob in self.obstacles:
+                out = min(out, float((ob.signed_distance(p)[0] - rv - move).min(initial=np.inf)))
+        return out
+
+    def _certify(self, X: np.ndarray, ends: np.ndarray, obstacle_gap: float) -> None:
+        """A new certificate at X, where no pair is within its activation distance: each rod's windows (from
+        every element e the elements after it while the rod turns by at most 45 degrees, so that the turn
+        stays below 90 degrees in the states near X), and the other pairs (the far ones) that a broad phase
+        of radius ``_CertState.reach`` finds, listed with the floor of their gaps at X: their smallest, or
+        twice the radius (a pair whose boxes, grown by their radii and the radius, do not meet was further
+        apart). The radius starts at half the bodies' extent (every pair), and is narrowed while it lists more
+        than 16 pairs per segment, widened when the bodies moved further than it reached."""
+        b = self.bodies
+        act = 2.0 * self.g_hat_rel * self.r_max
+        cs = self._cs
+        c = cs.cert
+        lo, hi = ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
+        diag = max(float(np.linalg.norm(hi - lo)), self.skin_min)
+        ne = self.el_rod.size
+        if not cs.reach:
+            # every pair, unless the bodies have many elements (then a radius that lists a few hundred each)
+            cs.reach = 0.5 * diag * min(1.0, 300.0 / max(ne, 1))
+        elif c is not None and c.short and c.by_radius:
+            cs.reach = min(2.0 * cs.reach, 0.5 * diag)  # the bodies moved further than it reached: wider
+        _, L, C = self._turns(X)
+        w = np.minimum(np.searchsorted(C, C + 0.25 * np.pi, side="right") - 1, self.el_last)
+        w = np.maximum(w, np.arange(ne))
+        win = np.flatnonzero(self.el_kept <= w)
+        if win.size:
+            # an element whose window holds no pair apart at X has none (its pairs are far ones)
+            A = np.concatenate([[0.0], np.cumsum(L)])
+            s = A[self.el_kept[win]] - A[win + 1]
+            ok = s * np.cos(C[w[win]] - C[win]) - self.el_floor[win] > act
+            w[win[~ok]] = win[~ok]
+            win = win[ok]
+        cert = _Certificate(X=np.array(X, copy=True), floor=np.inf, mf=self._move_factor(L), win=win,
+                            win_end=w[win], win_kept=self.el_kept[win])
+        r = b.segment_radius
+        while True:
+            R = cs.reach
+            cand, pt = self._broad(ends, r + R, straight=False, window=w)
+            if cand.shape[0] + pt.shape[0] <= 16 * max(b.segment_count, 1) or R <= self.skin_min:
+                break
+            cs.reach = max(0.5 * R, self.skin_min)  # a long list: a narrower search
+        floor = 2.0 * R
+        if cand.size:
+            i, j = cand[:, 0], cand[:, 1]
+            gap = segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])[0] - r[i] - r[j]
+            floor = min(floor, float(gap.min()))
+        if pt.size:
+            floor = min(floor, float(self._pt_gap(ends, pt).min()))
+        cert.by_radius = floor >= 2.0 * R
+        # a radius of half the bodies' extent finds every pair that is not excluded
+        cert.reach, cert.seg, cert.pt, cert.every = R, cand, pt, 2.0 * R >= diag
+        if cert.every and win.size and ne <= 300:
+            # and with the windows' pairs, when they are few: measured where a rod turns too far for them
+            every = self._broad(ends, r + R, straight=False)
+            if every[0].shape[0] + every[1].shape[0] <= 16 * max(b.segment_count, 1):
+                cert.all = every
+        elif cert.every:
+            cert.all = (cand, pt)
+        cert.floor = min(floor, obstacle_gap)
+        self._anchor(cert, X, None, min(cert.floor, self._window_gap(cert, L, C[cert.win_end] - C[cert.win])),
+                     cert.mf)
+        cert.hits = 0
+        # a certificate that answered next to nothing (the bodies move further between iterates than it
+        # reaches): the next ones made less often, since each costs a broad phase
+        cs.backoff = 0 if c is None or c.hits >= 4 else min(2 * cs.backoff + 1, 32)
+        cs.skip = cs.backoff
+        cs.cert = cert
 
     def _neighbours(self, ends: np.ndarray) -> np.ndarray:
         """The candidate segment pairs for gaps below the activation distance: the neighbour list, rebuilt
@@ -1231,7 +1586,7 @@ class Contact:
 
     def derivatives(self, X: np.ndarray, hessian: bool = True):
         """(gradient (rows*3,) flat, (rows, cols, values) of the Hessian's triplets or None, max force [N])."""
-        pr = self.pairs(X)
+        pr = self.pairs(X, certify=True)
         size = X.size
         grad = np.zeros(size)
         friction = bool(getattr(self, "friction", None))
@@ -1328,9 +1683,8 @@ class Contact:
     def max_step(self, X0: np.ndarray, X1: np.ndarray, keep: float = 0.1) -> float:
         """The largest fraction in [0, 1] of the straight path from X0 to X1 along which no gap closes
         below ``keep`` times its value at X0 (additive CCD; conservative)."""
-        floor = self._far_floor(X0)
-        if floor > 0 and (1.0 - keep) * floor >= 2.0 * self.move_factor * float(np.abs(X1 - X0).max(initial=0.0)):
-            return 1.0  # every gap is at least floor at X0 and closes by less than (1 - keep) of it
+        if self._nothing_near(X0, X1):
+            return 1.0  # no pair comes within its activation distance on the way
         b = self.bodies
         V0 = _Frame(b, X0, self.n, self.edge_rest_length, jacobian=False).ends
         V1 = _Frame(b, X1, self.n, self.edge_rest_length, jacobian=False).ends

@@ -174,8 +174,9 @@ class System:
     def internal_energy(self, x: np.ndarray) -> float:
         # the last point's value again, for the same coordinates bit for bit: Newton's next iteration
         # starts from the point its line search accepted (whose energy it has just evaluated), and its
-        # energy tolerance evaluates the same point again; not with contact (whose barrier keeps state)
-        memo = self._energy_memo if self.contact is None else None
+        # energy tolerance evaluates the same point again; not with friction (whose lagged state changes
+        # the energy at the same coordinates; contact's barrier alone is a function of them)
+        memo = self._energy_memo if self.contact is None or not self.contact.has_friction else None
         xa = np.asarray(x)
         if memo is not None and xa.dtype == np.float64:
             if memo[0].shape == xa.shape and np.array_equal(memo[0].view(np.int64),
@@ -503,15 +504,40 @@ class System:
 
 
 _BODIES: "weakref.WeakKeyDictionary[Model, object]" = weakref.WeakKeyDictionary()
+_BODIES_BY_INPUT: list = []  # (inputs, bodies) of the last few models, newest first
+_BODY_FIELDS = ("node_position0", "rod_thickness", "rod_width", "rod_framed", "rod_closed", "rod_node_list",
+                "edge_nodes", "link_nodes", "link_active", "joint_nodes", "joint_active")
+
+
+def _same_input(a, b) -> bool:
+    if a is b:
+        return True
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same_input(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray) and isinstance(b, np.ndarray):
+        return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b)
+    return False
 
 
 def contact_bodies_of(model: Model):
-    """The model's contact bodies (physics.contact.contact_bodies), built once per model."""
+    """The model's contact bodies (physics.contact.contact_bodies), built once per model, and shared by
+    models that differ in nothing they are built from (a stage makes a model per increment)."""
     from .contact import ContactSettings, contact_bodies
 
     if model not in _BODIES:
-        _BODIES[model] = contact_bodies(model, model.contact or ContactSettings())
+        settings = model.contact or ContactSettings()
+        inputs = (settings.fibres,) + tuple(getattr(model, f) for f in _BODY_FIELDS)
+        hit = next((b for key, b in _BODIES_BY_INPUT
+                    if key[0] == inputs[0] and all(_same_input(x, y) for x, y in zip(key[1:], inputs[1:]))), False)
+        if hit is False:
+            hit = contact_bodies(model, settings)
+            _BODIES_BY_INPUT.insert(0, (inputs, hit))
+            del _BODIES_BY_INPUT[4:]
+        _BODIES[model] = hit
     return _BODIES[model]
+
+
+_BENDING_SCALE: "weakref.WeakKeyDictionary[Model, float]" = weakref.WeakKeyDictionary()
 
 
 def _contact_term(model: Model, supports: Supports, f_ext: np.ndarray):
@@ -528,10 +554,13 @@ def _contact_term(model: Model, supports: Supports, f_ext: np.ndarray):
     # and the bodies' bending forces (E I over a segment length squared), so that the barrier is stiff beside
     # the bodies it holds apart: a rigid ground, not an elastic foundation that spreads a point reaction
     scale = float(np.abs(f_ext).max()) if f_ext.size else 0.0
-    on_rod = model.bar_rod >= 0
-    if model.rod_count and on_rod.any():
-        seg = float(np.median(model.bar_rest_length[on_rod]))
-        scale = max(scale, float(np.median(model.rod_stiffness[:, 0])) / seg ** 2)
+    if model not in _BENDING_SCALE:
+        on_rod = model.bar_rod >= 0
+        _BENDING_SCALE[model] = 0.0
+        if model.rod_count and on_rod.any():
+            seg = float(np.median(model.bar_rest_length[on_rod]))
+            _BENDING_SCALE[model] = float(np.median(model.rod_stiffness[:, 0])) / seg ** 2
+    scale = max(scale, _BENDING_SCALE[model])
     return Contact(model, bodies, supports.obstacles, settings, force_scale=max(scale, 1e-9),
                    fixed=supports.fixed)
 

@@ -141,7 +141,7 @@ def _contact_scene():
     b.add_rod([[0.43, -0.5, 0.0101], [0.52, 0.5, 0.01015]], m, Section.circle(0.01), segments=7, name="b")
     b.add_rod([[0.3, -0.2, -0.0101], [0.31, 0.2, -0.01012]], m, Section.circle(0.01), segments=5, name="c",
               normal=[0, 0, 1])
-    b.add_rod([[0.6, -0.3, 0.0102], [0.62, 0.3, 0.0103]], m, Section.rectangle(0.05, 0.01), segments=6, name="s",
+    b.add_rod([[0.6, -0.3, 0.0102], [0.62, 0.3, 0.0103]], m, Section.rectangle(0.05, 0.01), segments=4, name="s",
               normal=[0.01, 0, 1])
     model = replace(b.finalize(), contact=ContactSettings(activation=0.2))
     sup = Supports.free(model).with_obstacles(
@@ -532,3 +532,103 @@ def test_contact_first_takes_a_clear_path_and_never_a_crossing():
     assert 0 < clearance(model, sup, state)["gap"] <= 1e-3 * d
     over = np.abs(np.abs(state.position[nb, 1]) - 0.3) < 0.02
     assert over.sum() >= 2 and np.all(state.position[nb[over], 2] > 0.99 * d)  # on A1 and A2, not through
+
+
+def _certificate_scene(rods):
+    """Tubes a and b side by side and a framed strip s beside them ("bodies"), or one long tube ("loop")."""
+    m = Material(E=10e9, G=0.6e9, density=600.0)
+    b = ModelBuilder()
+    if rods == "bodies":
+        b.add_rod([[0, 0, 0], [1, 0, 0]], m, Section.circle(0.01), segments=6, name="a")
+        b.add_rod([[0, 0.1, 0], [1, 0.1, 0]], m, Section.circle(0.01), segments=6, name="b")
+        b.add_rod([[0, 0.3, 0], [1, 0.3, 0]], m, Section.rectangle(0.05, 0.01), segments=4, name="s",
+                  normal=[0, 0, 1])
+    else:
+        b.add_rod([[0, 0, 0], [2, 0, 0]], m, Section.circle(0.01), segments=30, name="loop")
+    model = replace(b.finalize(), contact=ContactSettings(activation=0.01))
+    return model, System(model, Supports.free(model), Loads.none(model))
+
+
+def _least_gap(contact, X) -> float:
+    """The smallest gap at X less its pair's activation distance, over every pair that is not excluded, by
+    brute force (a broad phase that keeps every pair; no certificate, no neighbour list)."""
+    from physics.contact import _Frame
+
+    b = contact.bodies
+    ends = _Frame(b, X, contact.n, contact.edge_rest_length, jacobian=False).ends
+    r = b.segment_radius
+    seg, pt = contact._broad(ends, r + 1e3, straight=False)
+    i, j = seg[:, 0], seg[:, 1]
+    out = float((segment_distance(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1])[0]
+                 - (1 + contact.g_hat_rel) * (r[i] + r[j])).min())
+    if pt.size:
+        rr = r[b.vertex_segment[pt[:, 0]]] + r[b.triangle_corners[pt[:, 1], 0, 0]]
+        out = min(out, float((contact._pt_gap(ends, pt) - contact.g_hat_rel * rr).min()))
+    return out
+
+
+@pytest.mark.parametrize("rods", ["bodies", "loop"])
+def test_the_nothing_near_certificate_is_conservative(rods):
+    """Where nothing is within reach the contact term answers from a certificate (a comparison of coordinates
+    with states known to be clear, the pairs it lists measured, the turn of each rod); it must never say
+    nothing is near where a pair is within its activation distance: checked against brute force at states
+    and along paths between them: bodies moved towards each other by more than the margin of the state just
+    checked, to just outside and just inside reach; a rod bent into a ring whose ends close; random moves."""
+    model, system = _certificate_scene(rods)
+    c = system.contact
+    n = model.node_count
+    X0 = np.vstack([model.node_position0, model.edge_director0])
+    c.derivatives(X0)  # Newton's iterate: certifies it
+    cert = c._cs.cert
+    assert cert is not None and cert.every and _least_gap(c, X0) > 0
+    assert c._nothing_near(X0) and c.pairs(X0).empty
+    rng = np.random.default_rng(7)
+    states = []
+    if rods == "bodies":
+        a, b = model.rod_node_list[0], model.rod_node_list[1]
+        # a and b each moved half the way towards the other (gap 0.09 m, reach 1e-4 m)
+        for close in (0.02, 0.05, 0.08, 0.0895, 0.0898, 0.08985, 0.08995, 0.09, 0.0902):
+            X = X0.copy()
+            X[a, 1] += close / 2
+            X[b, 1] -= close / 2
+            states.append(X)
+    else:
+        arc = np.linspace(0.0, 2.0, n)
+        for close in (0.5, 0.1, 0.03, 0.0105, 0.01015, 0.01005, 0.0100, 0.008):
+            R = (2.0 + close) / (2 * np.pi)
+            phi = arc / R
+            X = X0.copy()
+            X[:n] = np.column_stack([R * np.sin(phi), R * (1 - np.cos(phi)), np.zeros_like(phi)])
+            states.append(X)
+            if close == 0.03:
+                # and its ends (0.02 m apart) moved towards each other just short of reach and into it, by
+                # more than the margin of this state, just checked
+                for shut in (0.0198, 0.0199, 0.02):
+                    Y = X.copy()
+                    Y[:2, 0] -= shut / 2
+                    Y[n - 2:n, 0] += shut / 2
+                    states += [X, Y]
+    for amp in np.geomspace(1e-4, 0.5, 16):
+        X = X0.copy()
+        X[:n] += amp * np.sin(X0[:n] @ rng.normal(size=(3, 3)) + rng.uniform(0, 6, 3))
+        states.append(X)
+    turn = np.array([[np.cos(1.0), -np.sin(1.0), 0], [np.sin(1.0), np.cos(1.0), 0], [0, 0, 1]])
+    X = X0.copy()
+    X[:n] = X0[:n] @ turn.T
+    states.append(X)
+    said = near = 0
+    for X in states:
+        truth = _least_gap(c, X)
+        near += truth <= 0
+        assert c._nothing_near(X0)  # the state just checked first (the newest anchor)
+        if c._nothing_near(X):
+            said += 1
+            assert truth > 0
+        assert c.pairs(X).empty == (truth > 0)
+    assert said >= 8 and near >= 3  # both answers were put to the test
+    said = 0
+    for A, B in [(X0, X) for X in states] + list(zip(states[:-1], states[1:])):
+        if c._nothing_near(A, B):
+            said += 1
+            assert min(_least_gap(c, A + t * (B - A)) for t in np.linspace(0.0, 1.0, 21)) > 0
+    assert said >= 8
