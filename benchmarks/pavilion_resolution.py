@@ -22,9 +22,11 @@ The key figures, from each run's HDF5 file:
 Error of each figure, both reported: relative to the finest run (160 segments per strip), and relative to
 a Richardson estimate from the two finest runs (80 and 160) with the order observed from the three finest
 (40, 80, 160): p = log2(|f40 - f80| / |f80 - f160|), f* = f160 + (f160 - f80) / (2^p - 1). Where the two
-differences change sign or do not shrink, the figure is not in its asymptotic range and has no Richardson
-estimate (left empty). The chart plots the error relative to the 160-segment run (defined for every
-figure; the finest run itself is marked by a line at its wall time).
+differences change sign, or shrink by less than 2^(1/2) (p < 1/2), the figure is not in its asymptotic
+range and has no Richardson estimate (left empty). The chart plots the error against the Richardson
+estimate (solid lines, every level including 160), and for a figure without one the error against the
+160-segment run (dashed). For a figure that converges at first order the error against 160 is about
+half the error against the estimate.
 
 Contact: the bundled ring cannot run with contact on. Its strips overlap by construction at the inner feet
 (160 mm wide, 118 mm apart centre to centre, a bolt joining two centrelines), and a run refuses contact
@@ -39,7 +41,7 @@ The machine should be quiet; the load average before and after is printed, with 
 
     python benchmarks/pavilion_resolution.py [--segments 4 8 12 16 32] [--repeat 3] [--repeat-finest 1]
         [--out results/pavilion_resolution.csv] [--png docs/img/bench/pavilion_resolution.png]
-    python benchmarks/pavilion_resolution.py --replot        # the chart again from the CSV
+    python benchmarks/pavilion_resolution.py --from-csv      # errors, tables and chart again from the CSV
 """
 
 from __future__ import annotations
@@ -75,6 +77,8 @@ FIGURES = {  # key: (label, unit scale, unit)
     "damp_sag_mean": ("crown sag after damp, mean", 1e3, "mm"),
     "damp_sag_max": ("sag after damp, max", 1e3, "mm"),
 }
+MIN_ORDER = 0.5
+"""Below this observed order a figure is taken as not in its asymptotic range (no Richardson estimate)."""
 COLUMNS = ["segments_per_part", "segments_per_strip", "nodes", "runs", "wall_s", "wall_min_s", "wall_max_s",
            "cpu_s", "iterations", "figure", "value", "rel_err_finest", "order", "richardson",
            "rel_err_richardson"]
@@ -142,40 +146,83 @@ def unknowns(nodes: int) -> int:
 
 
 def richardson(f_coarse: float, f_mid: float, f_fine: float) -> tuple[float, float]:
-    """(observed order p, Richardson estimate from f_mid, f_fine) for a halving of the segment length each
-    step; (nan, nan) where the differences change sign or do not shrink (not in the asymptotic range)."""
+    """(observed order p, Richardson estimate from f_mid and f_fine) for the segment length halved each step.
+
+    The estimate is NaN where the figure is not in its asymptotic range: the two differences change sign,
+    or shrink by less than 2^(1/2) (an observed order below 1/2, which would extrapolate far beyond the
+    data); p is then still the observed one where defined.
+    """
     d1, d2 = f_coarse - f_mid, f_mid - f_fine
     if d2 == 0.0:
         return float("inf"), f_fine
-    if d1 * d2 <= 0.0 or abs(d1) <= abs(d2):
+    if d1 * d2 <= 0.0:
         return float("nan"), float("nan")
     p = math.log2(abs(d1) / abs(d2))
+    if p < MIN_ORDER:
+        return p, float("nan")
     return p, f_fine + (f_fine - f_mid) / (2.0 ** p - 1.0)
 
 
-def errors(levels: list[dict]) -> list[dict]:
-    """CSV rows: per level and figure the value, its error against the finest level and against the
-    Richardson estimate of the two finest (the order from the three finest)."""
-    finest = levels[-1]["figures"]
-    extrap = {}
-    for k in FIGURES:
-        if len(levels) >= 3 and levels[-1]["segments"] == 2 * levels[-2]["segments"] == 4 * levels[-3]["segments"]:
-            extrap[k] = richardson(levels[-3]["figures"][k], levels[-2]["figures"][k], finest[k])
+def level_rows(levels: list[dict]) -> list[dict]:
+    """CSV rows without the errors: per level and figure its value, the level's times and counts."""
+    return [{**lv["meta"], "segments_per_part": lv["segments"], "segments_per_strip": PARTS * lv["segments"],
+             "nodes": lv["nodes"], "runs": len(lv["walls"]), "wall_s": statistics.median(lv["walls"]),
+             "wall_min_s": min(lv["walls"]), "wall_max_s": max(lv["walls"]), "cpu_s": statistics.median(lv["cpus"]),
+             "iterations": lv["iterations"], "figure": k, "value": lv["figures"][k]}
+            for lv in levels for k in FIGURES]
+
+
+def add_errors(rows: list[dict]) -> list[dict]:
+    """Each row's error against the finest level and, where the levels of a half and a quarter of its
+    segments are there too, against the Richardson estimate of the two finest (the order from all three)."""
+    value = {(r["segments_per_part"], r["figure"]): r["value"] for r in rows}
+    n = max(r["segments_per_part"] for r in rows)
+    for r in rows:
+        k, fine = r["figure"], value[(n, r["figure"])]
+        if (n // 2, k) in value and (n // 4, k) in value and n % 4 == 0:
+            p, fr = richardson(value[(n // 4, k)], value[(n // 2, k)], fine)
         else:
-            extrap[k] = (float("nan"), float("nan"))
-    rows = []
-    for lv in levels:
-        for k in FIGURES:
-            v, p, fr = lv["figures"][k], *extrap[k]
-            rows.append({**lv["meta"], "segments_per_part": lv["segments"], "segments_per_strip": PARTS * lv["segments"],
-                         "nodes": lv["nodes"], "runs": len(lv["walls"]), "wall_s": statistics.median(lv["walls"]),
-                         "wall_min_s": min(lv["walls"]), "wall_max_s": max(lv["walls"]),
-                         "cpu_s": statistics.median(lv["cpus"]), "iterations": lv["iterations"], "figure": k,
-                         "value": v, "rel_err_finest": abs(v - finest[k]) / abs(finest[k]),
-                         "order": p if math.isfinite(p) else "",
-                         "richardson": fr if math.isfinite(fr) else "",
-                         "rel_err_richardson": abs(v - fr) / abs(fr) if math.isfinite(fr) else ""})
+            p, fr = float("nan"), float("nan")
+        r.update({"rel_err_finest": abs(r["value"] - fine) / abs(fine), "order": p, "richardson": fr,
+                  "rel_err_richardson": abs(r["value"] - fr) / abs(fr) if math.isfinite(fr) else float("nan")})
     return rows
+
+
+def report(rows: list[dict]) -> None:
+    """The figures and their errors, one line per level."""
+    from benchmarks._common import print_table
+
+    levels = sorted({r["segments_per_part"] for r in rows})
+    at = {(r["segments_per_part"], r["figure"]): r for r in rows}
+    table = []
+    for n in levels:
+        first = at[(n, next(iter(FIGURES)))]
+        r = {"per strip": PARTS * n, "nodes": first["nodes"], "solver": first.get("linear_solver", ""),
+             "wall s": first["wall_s"], "CPU s": first["cpu_s"], "its": first["iterations"]}
+        r.update({k: f"{at[(n, k)]['value'] * scale:.5g}" for k, (_, scale, _) in FIGURES.items()})
+        table.append(r)
+    print_table(table, ["per strip", "nodes", "solver", "wall s", "CPU s", "its", *FIGURES])
+    print(f"\nrelative error against {PARTS * levels[-1]} per strip / against the Richardson estimate "
+          f"(from {PARTS * levels[-1] // 2} and {PARTS * levels[-1]}, the order observed with "
+          f"{PARTS * levels[-1] // 4}; '-': not in the asymptotic range)")
+    fmt = lambda v: f"{v:.2g}" if math.isfinite(v) else "-"  # noqa: E731
+    table = [{"per strip": PARTS * n, **{k: f"{fmt(at[(n, k)]['rel_err_finest'])} / "
+                                         f"{fmt(at[(n, k)]['rel_err_richardson'])}" for k in FIGURES}}
+             for n in levels]
+    table.append({"per strip": "order", **{k: f"{at[(levels[-1], k)]['order']:.2f}" for k in FIGURES}})
+    table.append({"per strip": "estimate", **{k: f"{at[(levels[-1], k)]['richardson'] * scale:.5g}"
+                                              for k, (_, scale, _) in FIGURES.items()}})
+    print_table(table, ["per strip", *FIGURES])
+
+
+def write(path: Path, rows: list[dict]) -> None:
+    """The CSV; values and estimates at full precision (the errors are recomputed from them)."""
+    from benchmarks._common import write_csv
+
+    full = [{**r, **{k: repr(float(r[k])) if math.isfinite(r[k]) else "" for k in ("value", "richardson")},
+             **{k: ("" if not math.isfinite(r[k]) else r[k]) for k in ("order", "rel_err_richardson")}}
+            for r in rows]
+    write_csv(path, full, COLUMNS)
 
 
 def read_csv(path: Path) -> list[dict]:
@@ -200,13 +247,18 @@ def plot(rows: list[dict], png: Path, note: str = "") -> None:
     levels = sorted({r["segments_per_strip"] for r in rows})
     finest = levels[-1]
     wall = {r["segments_per_strip"]: r["wall_s"] for r in rows}
-    fig, ax = plt.subplots(figsize=(8.0, 5.6))
+    fig, ax = plt.subplots(figsize=(10.5, 5.6))
     markers = "osD^v<>ph"
     for (k, (label, _, _)), m in zip(FIGURES.items(), markers):
-        pts = sorted((r["wall_s"], r["rel_err_finest"]) for r in rows
-                     if r["figure"] == k and r["segments_per_strip"] != finest and r["rel_err_finest"] > 0)
+        mine = [r for r in rows if r["figure"] == k]
+        if all(math.isfinite(r["rel_err_richardson"]) for r in mine):  # against the Richardson estimate
+            pts, ls = sorted((r["wall_s"], r["rel_err_richardson"]) for r in mine), "-"
+        else:  # not in the asymptotic range: against the finest run
+            pts = sorted((r["wall_s"], r["rel_err_finest"]) for r in mine if r["segments_per_strip"] != finest)
+            ls, label = "--", f"{label} (against {finest})"
+        pts = [(t, e) for t, e in pts if e > 0]
         if pts:
-            ax.plot(*zip(*pts), marker=m, ms=5, lw=1.2, label=label)
+            ax.plot(*zip(*pts), marker=m, ms=5, lw=1.2, ls=ls, label=label)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
@@ -215,16 +267,17 @@ def plot(rows: list[dict], png: Path, note: str = "") -> None:
     lo, hi = ax.get_ylim()
     for n in levels:
         ax.axvline(wall[n], color="0.75", lw=0.8, ls=":" if n != finest else "--", zorder=0)
-        ax.text(wall[n], hi, f"{n}" + (" (reference)" if n == finest else ""), ha="center", va="bottom",
+        ax.text(wall[n], hi, f"{n}", ha="center", va="bottom",
                 fontsize=8, color="0.3")
     ax.axhline(1e-2, color="0.5", lw=0.8, ls="--", zorder=0)
     ax.text(ax.get_xlim()[0], 1e-2, " 1 %", va="bottom", fontsize=8, color="0.3")
     ax.set_ylim(lo, hi)
     ax.set_xlabel("wall time of run-scenario pavilion.yaml [s] (fresh process, median)")
-    ax.set_ylabel(f"relative error against {finest} segments per strip")
-    ax.set_title(f"pavilion.yaml: segments per strip (top) against time and error{note}", fontsize=10, pad=16)
+    ax.set_ylabel("relative error of the figure")
+    ax.set_title(f"pavilion.yaml: segments per strip (top), wall time and error{note}\nsolid: against the "
+                 f"Richardson estimate from {finest // 2} and {finest}; dashed: against {finest}", fontsize=9, pad=14)
     ax.grid(True, which="major", alpha=0.3)
-    ax.legend(fontsize=7.5, loc="lower left")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, dpi=110)
@@ -234,18 +287,22 @@ def plot(rows: list[dict], png: Path, note: str = "") -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--segments", type=int, nargs="+", default=[4, 8, 12, 16, 32],
-                    help="segments per strip part (5 parts a strip; 12 bundled), coarse to fine")
+                    help="segments per strip part (5 parts a strip; 12 bundled)")
     ap.add_argument("--repeat", type=int, default=3, help="fresh runs per resolution (median)")
     ap.add_argument("--repeat-finest", type=int, default=1, help="fresh runs at the finest resolution")
     ap.add_argument("--out", default=str(ROOT / "results" / "pavilion_resolution.csv"))
     ap.add_argument("--png", default=str(ROOT / "docs" / "img" / "bench" / "pavilion_resolution.png"))
-    ap.add_argument("--replot", action="store_true", help="only draw the chart from --out")
+    ap.add_argument("--from-csv", action="store_true",
+                    help="no runs: the errors, tables and chart again from the values in --out")
     args = ap.parse_args(argv)
-    if args.replot:
-        plot(read_csv(Path(args.out)), Path(args.png))
-        print(f"wrote {args.png}")
+    if args.from_csv:
+        rows = add_errors(read_csv(Path(args.out)))
+        report(rows)
+        write(Path(args.out), rows)
+        plot(rows, Path(args.png))
+        print(f"\nwrote {args.out}, {args.png}")
         return 0
-    from benchmarks._common import machine, print_table, run_metadata, write_csv
+    from benchmarks._common import machine, run_metadata
 
     segs = sorted(set(args.segments))
     if any(n < 2 or n % 2 for n in segs):
@@ -273,37 +330,14 @@ def main(argv: list[str] | None = None) -> int:
                   f"({min(walls):.2f}-{max(walls):.2f}, {len(walls)} runs), {statistics.median(cpus):.2f} s CPU",
                   flush=True)
     load_after = os.getloadavg()
-    rows = errors(levels)
     print(f"\n{machine()}")
     print(f"load average (1, 5, 15 min) before {', '.join(f'{v:.2f}' for v in load_before)}; "
           f"after {', '.join(f'{v:.2f}' for v in load_after)} ({os.cpu_count()} cores)\n")
-    table = []
-    for lv in levels:
-        r = {"per strip": PARTS * lv["segments"], "nodes": lv["nodes"], "wall s": statistics.median(lv["walls"]),
-             "CPU s": statistics.median(lv["cpus"]), "its": lv["iterations"]}
-        for k, (_, scale, _) in FIGURES.items():
-            row = next(x for x in rows if x["figure"] == k and x["segments_per_part"] == lv["segments"])
-            r[k] = f"{row['value'] * scale:.5g}"
-        table.append(r)
-    print_table(table, ["per strip", "nodes", "wall s", "CPU s", "its", *FIGURES])
-    print(f"\nrelative error against {PARTS * segs[-1]} per strip / against the Richardson estimate "
-          f"(order observed from the three finest)")
-    table = []
-    for lv in levels:
-        r = {"per strip": PARTS * lv["segments"]}
-        for k in FIGURES:
-            row = next(x for x in rows if x["figure"] == k and x["segments_per_part"] == lv["segments"])
-            rich = row["rel_err_richardson"]
-            r[k] = f"{row['rel_err_finest']:.2g} / {rich:.2g}" if rich != "" else f"{row['rel_err_finest']:.2g} / -"
-        table.append(r)
-    last = {k: next(x for x in rows if x["figure"] == k) for k in FIGURES}
-    table.append({"per strip": "order", **{k: (f"{last[k]['order']:.2f}" if last[k]["order"] != "" else "-")
-                                          for k in FIGURES}})
-    print_table(table, ["per strip", *FIGURES])
-    write_csv(Path(args.out), rows, COLUMNS)
-    print(f"\nwrote {args.out}")
+    rows = add_errors(level_rows(levels))
+    report(rows)
+    write(Path(args.out), rows)
     plot(rows, Path(args.png))
-    print(f"wrote {args.png}")
+    print(f"\nwrote {args.out}, {args.png}")
     return 0
 
 
