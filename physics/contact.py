@@ -1330,6 +1330,12 @@ class Contact:
                 self.list_moved = float(np.sqrt(big2))
                 return pairs
         r = self.bodies.segment_radius
+        if self._lists and nearest > (4.0 * max(lst[2] for lst in self._lists)) ** 2:
+            # far from every list (a point a line search tries far off): the pairs within reach alone, and no
+            # list made of them (it would push out the lists of the states the solve returns to)
+            pairs, pt = self._broad(ends, r + self.g_hat_rel * 2 * r)
+            self.list_skin, self.list_pt, self.list_floor, self.list_moved = 0.0, pt, -np.inf, 0.0
+            return pairs
         lo, hi = ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
         # never wider than a few times the narrowest skin: a list over a quarter of a ring of strips that
         # move together (the pavilion's bend) held millions of pairs
