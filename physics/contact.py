@@ -1030,10 +1030,18 @@ class Contact:
             return self._cache
         fr = _Frame(self.bodies, X, self.n, self.edge_rest_length, jacobian=False)
         out = self._pairs_at(fr.ends)
-        if out.empty and certify:
+        if certify and not out.empty:
+            self._cs.cert = None  # an iterate in contact: no certificate asked about until one is clear again
+        elif certify:
+            # a lower bound of every gap at X from the neighbour list (its pairs above its floor, the others
+            # beyond its skin less twice the move since it was made) and the obstacles'
+            c = self._cs.cert
+            floor = (self._obstacle_gap if c is not None and c.all is not None  # (no list was asked)
+                     else min(self.list_floor, self.list_skin - 2.0 * self.list_moved, self._obstacle_gap))
             if self._cs.skip:
                 self._cs.skip -= 1
-            else:
+            elif floor > 20.0 * self.g_hat_rel * self.r_max:
+                # (not where a pair is nearly within reach: a certificate there would answer next to nothing)
                 self._certify(X, fr.ends, self._obstacle_gap)
         if key is not None:
             self._cache_key, self._cache, self._cache_obstacle_gap = key, out, self._obstacle_gap
@@ -1330,12 +1338,6 @@ class Contact:
                 self.list_moved = float(np.sqrt(big2))
                 return pairs
         r = self.bodies.segment_radius
-        if self._lists and nearest > (4.0 * max(lst[2] for lst in self._lists)) ** 2:
-            # far from every list (a point a line search tries far off): the pairs within reach alone, and no
-            # list made of them (it would push out the lists of the states the solve returns to)
-            pairs, pt = self._broad(ends, r + self.g_hat_rel * 2 * r)
-            self.list_skin, self.list_pt, self.list_floor, self.list_moved = 0.0, pt, -np.inf, 0.0
-            return pairs
         lo, hi = ends.min(axis=(0, 1)), ends.max(axis=(0, 1))
         # never wider than a few times the narrowest skin: a list over a quarter of a ring of strips that
         # move together (the pavilion's bend) held millions of pairs
@@ -1401,7 +1403,11 @@ class Contact:
         b = self.bodies
         r = b.segment_radius
         g_hat_seg = self.g_hat_rel * 2 * r
-        if extra == 0.0:
+        c = self._cs.cert
+        if extra == 0.0 and c is not None and c.all is not None:
+            # the certificate lists every pair that is not excluded (a few bodies): no neighbour list needed
+            cand, pt = c.all
+        elif extra == 0.0:
             cand = self._neighbours(ends)
             pt = self.list_pt
             if self.list_floor > 2.0 * self.g_hat_rel * self.r_max:
