@@ -34,7 +34,7 @@ between bodies that overlap; so there is no contact curve for this ring. ``bench
 runs a two-layer variant with contact on, but it is another structure (its own figures, its coupled ring
 over its strength at 60 segments per strip) and no quick one: at 20 segments per strip it took 208 s
 (260 iterations to pull the ring together, 2026-12-16, shared machine, load 4-5) where this ring takes
-6-18 s; its times are left out of this chart.
+6 to 18 s (the busier the machine, the longer); its times are left out of this chart.
 
 The machine should be quiet; the load average before and after is printed, with each run's CPU time
 (less sensitive to a busy machine than its wall time).

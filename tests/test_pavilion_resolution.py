@@ -11,7 +11,9 @@ import pytest
 
 
 def _bench():
-    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "pavilion_resolution.py"
+    here = pathlib.Path(__file__).resolve()
+    root = next(p for p in here.parents if (p / "benchmarks").is_dir())  # wherever in tests/ this file sits
+    path = root / "benchmarks" / "pavilion_resolution.py"
     spec = importlib.util.spec_from_file_location("bench_pavilion_resolution", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
