@@ -11,7 +11,7 @@
 # P_cr = 4.0126 sqrt(E I1 G J) / L^2 = 5.108 N with the strong axis rigid, and
 # 5.1295 N with the strong-axis deflection before buckling (the exact
 # bifurcation of the Kirchhoff rod, which the discrete rod converges to at
-# second order: tests/test_rods.py measures 4.9e-5 at 100 segments).
+# second order: tests/physics/test_rods.py measures 4.9e-5 at 100 segments).
 # Stage below-critical loads 0.9 P_cr: the tip moves down only (no sideways
 # motion, the equilibrium is stable). Stage above-critical raises the load to
 # 1.2 P_cr: the straight-in-plane equilibrium is unstable and the solver's

@@ -1,6 +1,6 @@
 """Golden numbers of a scenario run: extract them from an HDF5 file and compare.
 
-Used by the scenario regression test (tests/test_scenarios.py) and by
+Used by the scenario regression test (tests/scenarios/test_scenarios.py) and by
 ``run-scenario SCENARIO --check``. Per stage, the physics: the final position
 of a probe node (the middle node of the first rod) and the extent of the final
 state (its bounding box along x, y, z); the reaction sums along x, y, z, the

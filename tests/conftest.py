@@ -26,5 +26,5 @@ def run_pavilion_fast(out: pathlib.Path, scenario: str | pathlib.Path = "pavilio
 @pytest.fixture(scope="session")
 def pavilion_fast(tmp_path_factory) -> pathlib.Path:
     """The bundled pavilion.yaml at the test resolution (about 20 s), shared by the golden comparison and
-    tests/test_pavilion.py; the HDF5 file is read-only to its users."""
+    tests/scenarios/test_pavilion.py; the HDF5 file is read-only to its users."""
     return run_pavilion_fast(tmp_path_factory.mktemp("pavilion_fast") / "pavilion.h5")

@@ -175,6 +175,6 @@ def test_the_packages_are_lazy_and_the_commands_share_the_stage_table():
 def test_no_test_imports_another_test_module():
     """Shared helpers live in tests/cases.py and tests/conftest.py; a test file imports no other test file
     (read from every import, also those inside functions)."""
-    tests = {p.stem for p in (ROOT / "tests").glob("test_*.py")}
-    offenders = {p.name: sorted(_imports(p) & tests) for p in (ROOT / "tests").glob("test_*.py")}
+    tests = {p.stem for p in (ROOT / "tests").rglob("test_*.py")}
+    offenders = {p.name: sorted(_imports(p) & tests) for p in (ROOT / "tests").rglob("test_*.py")}
     assert not {k: v for k, v in offenders.items() if v}

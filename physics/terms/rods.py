@@ -39,7 +39,7 @@ The derivatives of kappa and m with respect to the edge vectors and the
 angles follow Bergou et al. (2010) and the primer of Jawed, Novelia &
 O'Reilly (2018, "A Primer on the Kinematics of Discrete Elastic Rods",
 Springer), written here vectorised over all hinges; every block is checked
-against finite differences of the energy in tests/test_rods.py.
+against finite differences of the energy in tests/physics/test_rods.py.
 
 A clamped end is the same hinge with a *ghost* segment before the first one:
 its tangent and director are the clamp's (fixed in space), its rest Voronoi

@@ -1,7 +1,7 @@
 """The ICD/ITKE Research Pavilion 2010 as published, generated from a few design parameters.
 
 ``python3 -m scenarios.design.ring`` writes ``scenarios/pavilion_published.yaml`` (the bundled file is this
-script's output with its default parameters; ``tests/test_pavilion_published.py`` checks that it is);
+script's output with its default parameters; ``tests/scenarios/test_pavilion_published.py`` checks that it is);
 ``python3 -m scenarios.design.ring --help`` lists the parameters, ``-o my.yaml --bow-excess 0.08`` writes a
 variant. Nothing is random: the same parameters give the same text, byte for byte.
 

@@ -245,7 +245,7 @@ def _sweep_benchmark():
     import importlib.util
     import pathlib
 
-    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "sweep.py"
+    path = pathlib.Path(__file__).resolve().parents[2] / "benchmarks" / "sweep.py"
     spec_ = importlib.util.spec_from_file_location("bench_sweep", path)
     mod = importlib.util.module_from_spec(spec_)
     spec_.loader.exec_module(mod)

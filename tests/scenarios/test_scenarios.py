@@ -4,7 +4,7 @@ Each bundled scenario is run through the CLI (``run_scenario_main``), with the
 ``--set`` overrides in ``OVERRIDES`` where the full scenario is too slow for the
 default test run (the pavilion: 20 segments per strip instead of the bundled 60,
 run once per session by the ``pavilion_fast`` fixture of conftest.py, which
-tests/test_pavilion.py reads too). The key numbers and their comparison live in
+tests/scenarios/test_pavilion.py reads too). The key numbers and their comparison live in
 ``sequencer/golden.py`` (shared with ``run-scenario --check``). Per stage we
 compare the physics: the final position of a selected node (the middle node of
 the first rod), the extent of the final state, the reaction sums along x, y, z,
@@ -19,7 +19,7 @@ tolerance; iteration counts within max(3, 20 %) of the golden count.
 
 Update the goldens (explicitly, and review the diff in the commit):
 
-    BENDFORM_UPDATE_GOLDENS=1 python -m pytest tests/test_scenarios.py
+    BENDFORM_UPDATE_GOLDENS=1 python -m pytest tests/scenarios/test_scenarios.py
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from conftest import PAVILION_FAST
 from scenarios.design.ring import fast_overrides
 
 SCENARIO_DIR = pathlib.Path(scenarios.__file__).parent
-GOLDEN_DIR = pathlib.Path(__file__).parent / "golden"
+GOLDEN_DIR = pathlib.Path(__file__).parent.parent / "golden"
 UPDATE = os.environ.get("BENDFORM_UPDATE_GOLDENS") == "1"
 
 # scenario file -> --set overrides for a fast test run (the pavilion's: see conftest.py; the bundled
@@ -62,7 +62,7 @@ def run(name: str, tmp_path) -> pathlib.Path:
 
 @pytest.mark.parametrize("name", ALL)
 def test_scenario_matches_golden(name, tmp_path, request):
-    # the pavilion's fast run is shared with tests/test_pavilion.py
+    # the pavilion's fast run is shared with tests/scenarios/test_pavilion.py
     h5 = request.getfixturevalue("pavilion_fast") if name == "pavilion.yaml" else run(name, tmp_path)
     got = key_numbers(h5)
     if OVERRIDES.get(name):  # run-scenario NAME --check applies them itself

@@ -12,7 +12,7 @@ import pytest
 
 def _bench():
     here = pathlib.Path(__file__).resolve()
-    root = next(p for p in here.parents if (p / "benchmarks").is_dir())  # wherever in tests/ this file sits
+    root = next(p for p in here.parents if (p / "pyproject.toml").is_file())  # wherever in tests/ this file sits
     path = root / "benchmarks" / "pavilion_resolution.py"
     spec = importlib.util.spec_from_file_location("bench_pavilion_resolution", path)
     mod = importlib.util.module_from_spec(spec)

@@ -101,7 +101,7 @@ def test_resume_refuses_a_different_scenario(tmp_path, elastica):
 def test_only_store_imports_h5py_and_physics_imports_neither():
     import pathlib
 
-    root = pathlib.Path(__file__).resolve().parents[1]
+    root = pathlib.Path(__file__).resolve().parents[2]
     for p in [*(root / "sequencer").glob("*.py"), *(root / "review").glob("*.py"), *(root / "sweeps").glob("*.py")]:
         text = p.read_text()
         assert ("import h5py" in text) == (p.relative_to(root).as_posix() == "sequencer/store.py"), p.name

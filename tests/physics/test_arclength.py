@@ -4,7 +4,7 @@ Physics: the two-bar von Mises truss under an apex load has the exact path
 P(z) = 2 E A (L0 - L) / L0 * z / L (z the apex height, L the bar length), with
 its limit load the maximum of P over z > 0; every traced point must lie on
 that path and its peak at that maximum. Scenario: the pinned elastica arch
-that snaps under a crown load (tests/test_snap.py) traced as a stage.
+that snaps under a crown load (tests/physics/test_snap.py) traced as a stage.
 """
 
 from __future__ import annotations

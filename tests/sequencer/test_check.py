@@ -13,7 +13,7 @@ SCENARIO = "euler.yaml"  # bundled, about a second
 
 def test_golden_path_is_the_repository_golden_folder():
     path = golden.golden_path(SCENARIO)
-    assert path == pathlib.Path(__file__).parent.resolve() / "golden" / "euler.json"
+    assert path == pathlib.Path(__file__).parent.parent.resolve() / "golden" / "euler.json"
     assert path.is_file()
 
 

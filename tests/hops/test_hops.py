@@ -363,12 +363,20 @@ def test_the_server_answers_hops_over_http(tmp_path):
 
 
 def test_the_command_refuses_a_port_in_use(capsys):
+    import logging
     import socket
 
     from hops.cli import main
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        s.listen(1)
-        assert main(["--port", str(s.getsockname()[1])]) == 2
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    try:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            s.listen(1)
+            assert main(["--port", str(s.getsockname()[1])]) == 2
+    finally:
+        # the command configures the root logger, as a program's entry point does: its handler writes to
+        # this test's captured stderr, which later tests' log records must not reach once it is closed
+        root.handlers[:], root.level = handlers, level
     assert "error: cannot listen on 127.0.0.1:" in capsys.readouterr().err

@@ -1,6 +1,6 @@
 """Framed rods in scenario files: YAML fields, stage actions that hold and turn frames, the HDF5 record.
 
-The physics of the frame is tested in tests/test_rods.py; here the same
+The physics of the frame is tested in tests/physics/test_rods.py; here the same
 cases are driven through the scenario language, and bad input is refused
 with file, line and field.
 """
