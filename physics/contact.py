@@ -1156,6 +1156,15 @@ class Contact:
                     c.anchors.insert(0, c.anchors.pop(k))
                 c.hits += 1
                 return True
+        if c.all is not None:
+            # every pair is listed (a few small bodies): measured
+            gap = self._listed_gap(c, X, X1, pairs=c.all)
+            if gap <= act:
+                return False
+            if not self.offset_max:
+                return self._anchor(c, X, X1, gap, c.mf)
+            L = self._turns(X)[1] if X1 is None else self._path_lengths(X, X1)[0]
+            return self._anchor(c, X, X1, gap, self._move_factor(L))
         d = float(np.abs(X - c.X).max(initial=0.0))
         if X1 is not None:
             d = max(d, float(np.abs(X1 - c.X).max(initial=0.0)))
@@ -1177,12 +1186,7 @@ class Contact:
             L, phi = self._path_lengths(X, X1, c)
         gw = self._window_gap(c, L, phi) if phi is not None else -np.inf
         if gw <= act:
-            if c.all is None:
-                return False
-            # the rod turned too far for its windows: every pair measured (when they are few)
-            gw = self._listed_gap(c, X, X1, pairs=c.all)
-            if gw <= act:
-                return False
+            return False
         return self._anchor(c, X, X1, min(far, gw), self._move_factor(L))
 
     def _path_lengths(self, X0: np.ndarray, X1: np.ndarray, c: "_Certificate | None" = None):
@@ -1221,8 +1225,12 @@ class Contact:
         (segment pairs, vertex-face pairs) instead of the listed ones."""
         b = self.bodies
         r = b.segment_radius
-        ends = _Frame(b, X, self.n, self.edge_rest_length, jacobian=False).ends
-        D = None if X1 is None else _Frame(b, X1, self.n, self.edge_rest_length, jacobian=False).ends - ends
+        if self.offset_max:
+            ends = _Frame(b, X, self.n, self.edge_rest_length, jacobian=False).ends
+            D = None if X1 is None else _Frame(b, X1, self.n, self.edge_rest_length, jacobian=False).ends - ends
+        else:  # tubes: the segments' ends are their nodes
+            ends = X[b.segment_nodes]
+            D = None if X1 is None else X1[b.segment_nodes] - ends
         seg, pt = (c.seg, c.pt) if pairs is None else pairs
         out = np.inf
         if seg.size:

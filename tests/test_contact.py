@@ -535,7 +535,9 @@ def test_contact_first_takes_a_clear_path_and_never_a_crossing():
 
 
 def _certificate_scene(rods):
-    """Tubes a and b side by side and a framed strip s beside them ("bodies"), or one long tube ("loop")."""
+    """Tubes a and b side by side and a framed strip s beside them ("bodies"), or one long tube of 30
+    segments ("loop": few enough for the certificate to list every pair) or 40 ("long loop": too many, so
+    the pairs close along it are held apart by its turn)."""
     m = Material(E=10e9, G=0.6e9, density=600.0)
     b = ModelBuilder()
     if rods == "bodies":
@@ -544,7 +546,8 @@ def _certificate_scene(rods):
         b.add_rod([[0, 0.3, 0], [1, 0.3, 0]], m, Section.rectangle(0.05, 0.01), segments=4, name="s",
                   normal=[0, 0, 1])
     else:
-        b.add_rod([[0, 0, 0], [2, 0, 0]], m, Section.circle(0.01), segments=30, name="loop")
+        b.add_rod([[0, 0, 0], [2, 0, 0]], m, Section.circle(0.01), segments=30 if rods == "loop" else 40,
+                  name="loop")
     model = replace(b.finalize(), contact=ContactSettings(activation=0.01))
     return model, System(model, Supports.free(model), Loads.none(model))
 
@@ -567,7 +570,7 @@ def _least_gap(contact, X) -> float:
     return out
 
 
-@pytest.mark.parametrize("rods", ["bodies", "loop"])
+@pytest.mark.parametrize("rods", ["bodies", "loop", "long loop"])
 def test_the_nothing_near_certificate_is_conservative(rods):
     """Where nothing is within reach the contact term answers from a certificate (a comparison of coordinates
     with states known to be clear, the pairs it lists measured, the turn of each rod); it must never say
@@ -581,6 +584,7 @@ def test_the_nothing_near_certificate_is_conservative(rods):
     c.derivatives(X0)  # Newton's iterate: certifies it
     cert = c._cs.cert
     assert cert is not None and cert.every and _least_gap(c, X0) > 0
+    assert (cert.all is None) == (rods == "long loop")
     assert c._nothing_near(X0) and c.pairs(X0).empty
     rng = np.random.default_rng(7)
     states = []
