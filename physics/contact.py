@@ -1294,12 +1294,15 @@ class Contact:
         cert = _Certificate(X=np.array(X, copy=True), floor=np.inf, mf=self._move_factor(L), win=win,
                             win_end=w[win], win_kept=self.el_kept[win])
         r = b.segment_radius
+        cap = 16 * max(b.segment_count, 1)
         while True:
             R = cs.reach
             cand, pt = self._broad(ends, r + R, straight=False, window=w)
-            if cand.shape[0] + pt.shape[0] <= 16 * max(b.segment_count, 1) or R <= self.skin_min:
+            count = cand.shape[0] + pt.shape[0]
+            if count <= cap or R <= self.skin_min:
                 break
-            cs.reach = max(0.5 * R, self.skin_min)  # a long list: a narrower search
+            # a long list: a narrower search (the pairs grow at least as fast as the radius)
+            cs.reach = max(R * max(0.05, 0.9 * cap / count), self.skin_min)
         floor = 2.0 * R
         if cand.size:
             i, j = cand[:, 0], cand[:, 1]
