@@ -698,10 +698,11 @@ def _anchor_distance(anchor: tuple, X: np.ndarray) -> float:
     """max |X - Y| over the coordinates, Y the point of the anchor's path nearest X in the 2-norm (a bound of
     the distance to the path in the max norm)."""
     P0, D, DD = anchor[0], anchor[1], anchor[2]
-    Y = X.reshape(-1) - P0
+    Y = np.subtract(X.reshape(-1), P0)
     if D is not None:
-        Y = Y - min(max(float(Y @ D) / DD, 0.0), 1.0) * D
-    return float(np.abs(Y).max(initial=0.0))
+        Y -= min(max(float(Y @ D) / DD, 0.0), 1.0) * D
+    np.abs(Y, out=Y)
+    return float(Y.max()) if Y.size else 0.0
 
 
 @dataclass
