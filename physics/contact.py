@@ -1277,8 +1277,8 @@ class Contact:
         diag = max(float(np.linalg.norm(hi - lo)), self.skin_min)
         ne = self.el_rod.size
         if not cs.reach:
-            # every pair, unless the bodies have many elements (then a radius that lists a few hundred each)
-            cs.reach = 0.5 * diag * min(1.0, 300.0 / max(ne, 1))
+            # every pair, unless the bodies have many elements (then a narrower one; it widens as needed)
+            cs.reach = 0.5 * diag * min(1.0, 64.0 / max(ne, 1))
         elif c is not None and c.short and c.by_radius:
             cs.reach = min(2.0 * cs.reach, 0.5 * diag)  # the bodies moved further than it reached: wider
         _, L, C = self._turns(X)
