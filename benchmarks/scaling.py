@@ -15,8 +15,9 @@ Measured for each size (medians of repeats in this process):
   evaluation must at least touch (positions, forces, element node indices and
   per-element parameters); the ratio of the two is reported;
 - one Newton step: Hessian assembly, sparse factorisation and a solve with
-  the linear solver Newton's "auto" picks at that size (SuperLU up to 2e4
-  unknowns, above PARDISO when installed, else CHOLMOD: ``physics.linalg``),
+  the linear solver Newton's "auto" picks at that size (SuperLU or QDLDL up to
+  2e4 unknowns, above PARDISO when installed, else CHOLMOD, else QDLDL or
+  SuperLU by the factor's fill: ``physics.linalg``),
   called the way Newton calls it (``factor_pd``; the symbolic analysis of
   PARDISO or CHOLMOD, done once per pattern, is its own row);
 - time and iterations to convergence of each solver (the explicit ones only

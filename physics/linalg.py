@@ -26,9 +26,15 @@ Backends:
   systems (benchmarks/linear_solvers.py), but about 700 MB of MKL and x86
   only. Optional: ``pip install '.[pardiso]'``.
 - "auto": for systems above ``CHOLMOD_ABOVE`` unknowns pardiso when it is
-  installed, else cholmod when installed, else superlu; mid-size systems (above ``QDLDL_ABOVE``: the
-  pavilion) qdldl (superlu if it is missing); small ones (every other bundled scenario) superlu, as
-  before: the same bytes with or without any of them, and either takes well under a millisecond there.
+  installed, else cholmod when installed, else qdldl up to ``QDLDL_BELOW`` unknowns, else superlu;
+  mid-size systems (above ``QDLDL_ABOVE``: the pavilion) qdldl (superlu if it is missing); small ones
+  (every other bundled scenario) superlu, as before: the same bytes with or without any of them, and
+  either takes well under a millisecond there. A pattern whose QDLDL factor comes out dense (more than
+  ``QDLDL_FILL`` entries per unknown: a fine gridshell, where an LDL^T without supernodes is the slower
+  one) goes to superlu after its first factorisation. Measured on the plain install: the pavilion at 80
+  and 160 segments per strip (26,320 and 51,920 unknowns, 9 entries of L per unknown) 9 and 16 ms a
+  factorisation against SuperLU's 42 and 89 ms; the gridshell of ``benchmarks/scaling.py`` at 28,812
+  unknowns (167 per unknown) 1.47 s against 1.25 s.
 
 Matrices in the form ``SymmetricPattern.matrix`` makes (the Newton Hessian,
 ``physics.system``) are recognised by the identity of their index arrays: no
@@ -185,6 +191,12 @@ Solve = Callable[[np.ndarray], np.ndarray]
 BACKENDS = ("auto", "pardiso", "cholmod", "qdldl", "superlu")
 CHOLMOD_ABOVE = 20_000
 QDLDL_ABOVE = 2_000
+QDLDL_BELOW = 60_000
+"""Without PARDISO or CHOLMOD, "auto" takes qdldl up to this many unknowns (a dense first factor costs
+seconds there, once per pattern), SuperLU above."""
+QDLDL_FILL = 50.0
+"""Entries of a QDLDL factor per unknown (its mean column count) above which "auto" leaves the pattern to
+SuperLU, whose supernodes make long columns cheap (the pavilion: 9; the gridshell of 28,812 unknowns: 167)."""
 
 
 def has_cholmod() -> bool:
@@ -367,7 +379,11 @@ def resolve_backend(name: str, size: int = 0) -> str:
     if name == "auto":
         if size <= CHOLMOD_ABOVE:
             return "qdldl" if size > QDLDL_ABOVE and has_qdldl() else "superlu"
-        return "pardiso" if has_pardiso() else "cholmod" if has_cholmod() else "superlu"
+        if has_pardiso():
+            return "pardiso"
+        if has_cholmod():
+            return "cholmod"
+        return "qdldl" if size <= QDLDL_BELOW and has_qdldl() else "superlu"
     if name == "cholmod" and not has_cholmod():
         raise ValueError("linear solver 'cholmod' needs scikit-sparse: pip install '.[fast]' "
                          "(after apt-get install libsuitesparse-dev)")
@@ -596,6 +612,7 @@ class _Qdldl:
         self.upper = sp.csc_matrix((np.zeros(self.take.size), self.indices, self.indptr), shape=(n, n))
         self.solver = None
         self.current = None
+        self.fill = None  # entries of L per unknown (its mean column count), from the first factorisation
 
     def factor(self, data: np.ndarray) -> bool:
         """Factor the matrix with CSC values ``data`` (LDL^T); False when it is not positive definite."""
@@ -605,6 +622,8 @@ class _Qdldl:
         try:
             if self.solver is None:
                 self.solver = _qdldl.Solver(U, upper=True)
+                if self.fill is None:
+                    self.fill = self.solver.factors()[0].nnz / max(self.n, 1)
             else:
                 self.solver.update(U, upper=True)
         except (ValueError, RuntimeError):  # a zero pivot
@@ -629,8 +648,9 @@ _QDLDL: dict = {}
 QDLDL_KEEP = 3  # handles kept (Newton's matrix on a pattern, its shifted copies, one more)
 
 
-def _factor_qdldl(A: sp.spmatrix) -> Solve | None | bool:
-    """QDLDL solver, None if not positive definite, False if the pattern does not suit it."""
+def _factor_qdldl(A: sp.spmatrix, sparse_only: bool = False) -> Solve | None | bool:
+    """QDLDL solver, None if not positive definite, False if the pattern does not suit it (with
+    ``sparse_only``: also when an earlier factor on it was dense, ``QDLDL_FILL``)."""
     key = same_pattern(A)
     if key is None:
         A = sp.csc_matrix(A)
@@ -646,7 +666,7 @@ def _factor_qdldl(A: sp.spmatrix) -> Solve | None | bool:
         while len(_QDLDL) >= QDLDL_KEEP:
             _QDLDL.pop(next(iter(_QDLDL)))
         h = _QDLDL[key] = _Qdldl(A.indptr, A.indices)
-    if not h.usable:
+    if not h.usable or (sparse_only and h.fill is not None and h.fill > QDLDL_FILL):
         return False
     data = np.ascontiguousarray(A.data, dtype=np.float64)
     with h.lock:
@@ -692,6 +712,7 @@ def _factor_pardiso(A: sp.spmatrix) -> Solve | None | bool:
 
 def factor_pd(A: sp.spmatrix, backend: str = "auto") -> Solve | None:
     """A solver for the symmetric matrix A, or None if A is not positive definite."""
+    auto = backend == "auto"
     backend = resolve_backend(backend, A.shape[0])
     if A.shape[0] == 0:
         return lambda b: np.zeros(0)
@@ -718,7 +739,7 @@ def factor_pd(A: sp.spmatrix, backend: str = "auto") -> Solve | None:
                 return None
         return h.solver(A)
     if backend == "qdldl":
-        out = _factor_qdldl(A)
+        out = _factor_qdldl(A, sparse_only=auto and A.shape[0] > CHOLMOD_ABOVE)
         if out is not False:
             return out
     try:

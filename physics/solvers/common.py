@@ -102,8 +102,9 @@ class NewtonSettings(Settings):
         direction up to ``max_escapes`` times. A state with no load and no
         stress is never called unstable (its Hessian is the material stiffness
         alone, positive semi-definite: at worst neutral).
-    linear_solver: "auto" (PARDISO, else CHOLMOD, above 2e4 unknowns when installed, else SuperLU), "pardiso",
-        "cholmod" or "superlu" (see physics.linalg).
+    linear_solver: "auto" (SuperLU up to 2,000 unknowns, QDLDL to 2e4; above, PARDISO, else CHOLMOD when
+        installed, else QDLDL to 6e4 unknowns where its factor stays sparse, else SuperLU), "pardiso",
+        "cholmod", "qdldl" or "superlu" (see physics.linalg).
     axial_continuation: when an increment fails within ``fast_fail_iter``
         iterations, retry it with softened bars first (see
         newton._softened_systems) before cutting it back.

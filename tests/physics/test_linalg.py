@@ -107,7 +107,33 @@ def test_auto_takes_qdldl_for_mid_size_and_superlu_for_small_systems():
     assert linalg.resolve_backend("auto", linalg.QDLDL_ABOVE + 1) == ("qdldl" if linalg.has_qdldl() else "superlu")
     assert linalg.resolve_backend("auto", linalg.QDLDL_ABOVE) == "superlu"
     big = linalg.resolve_backend("auto", linalg.CHOLMOD_ABOVE + 1)
-    assert big == ("pardiso" if linalg.has_pardiso() else "cholmod" if linalg.has_cholmod() else "superlu")
+    fast = "pardiso" if linalg.has_pardiso() else "cholmod" if linalg.has_cholmod() else None
+    assert big == (fast or ("qdldl" if linalg.has_qdldl() else "superlu"))
+    assert linalg.resolve_backend("auto", linalg.QDLDL_BELOW + 1) == (fast or "superlu")
+
+
+def test_auto_leaves_a_pattern_with_a_dense_qdldl_factor_to_superlu():
+    """Above CHOLMOD_ABOVE on the plain install: a chain (a rod's pattern) keeps QDLDL; a 3D grid, whose
+    factor has long columns (185 entries per unknown), goes to SuperLU after its first factorisation."""
+    pytest.importorskip("qdldl")
+    if linalg.has_pardiso() or linalg.has_cholmod():
+        pytest.skip("auto takes PARDISO or CHOLMOD at this size")
+    k = 28  # 21,952 unknowns
+    n = k ** 3
+    T = sp.diags([-np.ones(k - 1), 2 * np.ones(k), -np.ones(k - 1)], [-1, 0, 1])
+    eye = sp.eye(k)
+    grid = (sp.kron(sp.kron(T, eye), eye) + sp.kron(sp.kron(eye, T), eye) + sp.kron(sp.kron(eye, eye), T)
+            + 0.01 * sp.eye(n)).tocsc()
+    chain = sp.diags([-np.ones(n - 1), 2.01 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsc()
+    b = np.ones(n)
+    for A, dense in ((chain, False), (grid, True)):
+        A.sort_indices()
+        first = linalg.factor_pd(A)  # QDLDL, whatever its fill
+        np.testing.assert_allclose(A @ first(b), b, atol=1e-8)
+        assert (linalg._factor_qdldl(A, sparse_only=True) is False) == dense
+        again = linalg.factor_pd(A)  # SuperLU for the dense one
+        np.testing.assert_allclose(A @ again(b), b, atol=1e-8)
+        assert linalg.factor_pd((A - 0.1 * sp.eye(n)).tocsc()) is None  # still a definiteness test
 
 
 def test_qdldl_counts_a_zero_pivot_as_not_definite_and_recovers():
