@@ -42,6 +42,13 @@ taken at the current frame (the time-parallel frame of ``physics.terms.rods``
 makes it exact to first order), and the Hessian through it is Gauss-Newton
 (``J^T H J``). The broad phase is a k-d tree on segment centres
 (``scipy.spatial.cKDTree``), so the work follows the pairs that come near.
+Where nothing is near, a certificate made at a Newton iterate (``Contact._certify``)
+answers the queries without a broad phase: the far pairs it lists and the floor of
+their gaps, each rod's windows (its pairs close along it, held apart by its turn),
+and anchors (states and straight paths checked in full), against which a query is
+one comparison of coordinates (``Contact._nothing_near``); it is conservative (a gap
+closes by at most twice the move of a segment end) and never answers for a pair
+within its activation distance.
 """
 
 from __future__ import annotations
