@@ -9,7 +9,7 @@ before it left: bodies, certificates, neighbour lists):
    shared machine). The iterations are the same (the barrier is exactly zero beyond its reach), so the
    ratio is the overhead of showing that nothing is near (physics.contact's certificate, its broad phases
    and the collision filter's checks).
-2. Contact scenes (tests/test_contact.py's cases): the solve's wall time and the share of it spent in
+2. Contact scenes (tests/physics/test_contact.py's cases): the solve's wall time and the share of it spent in
    physics.contact (profiled, cumulative time of the module's functions).
 
     python benchmarks/contact_cost.py [--repeat 3] [--out results/contact_cost.csv]
@@ -113,7 +113,7 @@ def _contact_share(fn) -> tuple[float, float]:
 
 
 def contact_scenes(repeat: int) -> list[dict]:
-    sys.path.insert(0, str(ROOT / "tests"))
+    sys.path.insert(0, str(ROOT / "tests" / "physics"))
     import test_contact as cases  # the test file's scenes, run as they are tested
 
     scenes = {
