@@ -465,6 +465,79 @@ def check_model_size(spec: Scenario, source: Source, limit: int | None = None) -
 
 
 # -------------------------------------------------------------- the model
+def _rod_parts(rod, source: Source, imported: list[Path], where: tuple) -> list[tuple]:
+    """The parts a rod entry makes: (name, rotation or None, translation, points, segments,
+    max_segment_length) per copy (``array``/``polar``) and per curve of a Rhino source."""
+    try:
+        if rod.rhino is not None:
+            parts = []
+            for cname, cpts, sampled in _rhino_curves(rod, source, imported):
+                pts, seg, maxl = _rod_polyline(rod, source, imported, cpts, sampled)
+                copies = _copies(rod) if rod.array is not None or rod.polar is not None else [
+                    (cname, None, np.zeros(3))]
+                parts += [(n, R, t, pts, seg, maxl) for n, R, t in copies]
+            return parts
+        pts, seg, maxl = _rod_polyline(rod, source, imported)
+        return [(n, R, t, pts, seg, maxl) for n, R, t in _copies(rod)]
+    except FieldError as e:
+        raise raise_at(source, where, e) from None
+
+
+def _add_parts(b: ModelBuilder, rod, parts: list[tuple], mat, sec, where: tuple, source: Source,
+               rod_where: dict[str, tuple]) -> None:
+    """Add a rod entry's parts (``_rod_parts``) to the builder, each name once (``rod_where``: where each
+    rod name was given)."""
+    for name, R, t, pts, seg, maxl in parts:
+        if name in rod_where:
+            raise source.error(where + ("name",), f"duplicate rod name {name!r} (also at "
+                               f"{'.'.join(map(str, rod_where[name]))})")
+        rod_where[name] = where
+        p = pts if R is None else pts @ R.T
+        normal = None
+        if rod.normal is not None:
+            normal = np.asarray(rod.normal, float) if R is None else R @ np.asarray(rod.normal, float)
+        elif sec.I > sec.I2 * (1 + 1e-9):
+            raise source.error(where + ("section",), f"section {rod.section!r} is thicker (t) than it is wide "
+                               f"(b), so its weak axis is not the one a strip bends about: give the rod a "
+                               f"'normal' (the direction its b x t face looks) to model both axes")
+        try:
+            b.add_rod(p + t, mat, sec, segments=seg, max_segment_length=maxl, rest=rod.rest,
+                      closed=rod.closed, name=name, normal=normal)
+        except ValueError as e:
+            field = ("normal",) if "normal" in str(e) else (("material",) if "shear modulus" in str(e) else ())
+            raise source.error(where + field, str(e)) from None
+
+
+def _geometry_bars(spec: Scenario, source: Source, model, resolver, materials: dict, sections: dict,
+                   mat_sec) -> tuple:
+    """The model with the scenario's ``geometry.bars`` and ``geometry.cables`` and their entities by name."""
+    from .actions import _pairs
+
+    entities: dict[str, Entity] = {}
+    for kind, items in (("bar", spec.geometry.bars), ("cable", spec.geometry.cables)):
+        for i, bar in enumerate(items):
+            where = ("geometry", kind + "s", i)
+            if bar.name in entities or bar.name in model.rod_names:
+                raise source.error(where + ("name",), f"duplicate name {bar.name!r}")
+            mat, sec = mat_sec(bar, where)
+            try:
+                ctx0 = Context(model, Supports.free(model), Loads.none(model), model.node_position0, resolver,
+                               materials, sections, {})
+                a, c = _pairs(ctx0, bar.a, bar.b)
+            except FieldError as e:
+                raise raise_at(source, where, e) from None
+            L = np.linalg.norm(model.node_position0[c] - model.node_position0[a], axis=1)
+            if bar.rest_length is not None:
+                L = np.full(a.size, bar.rest_length)
+            elif np.any(L <= 1e-12):
+                raise source.error(where + ("b",), "zero-length element: its end nodes coincide")
+            model, idx = model.with_bars(np.column_stack([a, c]), L, mat.E * sec.A, sec.A,
+                                         np.full(a.size, kind == "cable"), names=[bar.name] * a.size,
+                                         density=np.full(a.size, mat.density))
+            entities[bar.name] = Entity(kind, bars=idx)
+    return model, entities
+
+
 def build_model(spec: Scenario, source: Source) -> tuple[Context, list[Path]]:
     materials = {k: make_material(k, m) for k, m in spec.materials.items()}
     sections = {k: make_section(k, s) for k, s in spec.sections.items()}
@@ -484,19 +557,7 @@ def build_model(spec: Scenario, source: Source) -> tuple[Context, list[Path]]:
     for i, rod in enumerate(spec.geometry.rods):
         where = ("geometry", "rods", i)
         mat, sec = mat_sec(rod, where)
-        try:
-            if rod.rhino is not None:
-                parts = []  # (name, rotation, translation, points, segments, max_segment_length)
-                for cname, cpts, sampled in _rhino_curves(rod, source, imported):
-                    pts, seg, maxl = _rod_polyline(rod, source, imported, cpts, sampled)
-                    copies = _copies(rod) if rod.array is not None or rod.polar is not None else [
-                        (cname, None, np.zeros(3))]
-                    parts += [(n, R, t, pts, seg, maxl) for n, R, t in copies]
-            else:
-                pts, seg, maxl = _rod_polyline(rod, source, imported)
-                parts = [(n, R, t, pts, seg, maxl) for n, R, t in _copies(rod)]
-        except FieldError as e:
-            raise raise_at(source, where, e) from None
+        parts = _rod_parts(rod, source, imported, where)
         if _rod_estimate(rod) is None:  # a file or rhino source: counted now it is read, before it is built
             n = sum(_polyline_nodes(pts, seg, maxl, rod.closed) for _, _, _, pts, seg, maxl in parts)
             total += n
@@ -504,25 +565,7 @@ def build_model(spec: Scenario, source: Source) -> tuple[Context, list[Path]]:
                 key = "segments" if rod.segments is not None else (
                     "max_segment_length" if rod.max_segment_length is not None else ("rhino" if rod.rhino else "file"))
                 raise size_refusal(source, total, where + (key,), f"rod {rod.name!r}: {n:,} nodes", limit)
-        for name, R, t, pts, seg, maxl in parts:
-            if name in rod_where:
-                raise source.error(where + ("name",), f"duplicate rod name {name!r} (also at "
-                                   f"{'.'.join(map(str, rod_where[name]))})")
-            rod_where[name] = where
-            p = pts if R is None else pts @ R.T
-            normal = None
-            if rod.normal is not None:
-                normal = np.asarray(rod.normal, float) if R is None else R @ np.asarray(rod.normal, float)
-            elif sec.I > sec.I2 * (1 + 1e-9):
-                raise source.error(where + ("section",), f"section {rod.section!r} is thicker (t) than it is wide "
-                                   f"(b), so its weak axis is not the one a strip bends about: give the rod a "
-                                   f"'normal' (the direction its b x t face looks) to model both axes")
-            try:
-                b.add_rod(p + t, mat, sec, segments=seg, max_segment_length=maxl, rest=rod.rest,
-                          closed=rod.closed, name=name, normal=normal)
-            except ValueError as e:
-                field = ("normal",) if "normal" in str(e) else (("material",) if "shear modulus" in str(e) else ())
-                raise source.error(where + field, str(e)) from None
+        _add_parts(b, rod, parts, mat, sec, where, source, rod_where)
     for i, g in enumerate(spec.geometry.grids):
         where = ("geometry", "grids", i)
         mat, sec = mat_sec(g, where)
@@ -547,30 +590,7 @@ def build_model(spec: Scenario, source: Source) -> tuple[Context, list[Path]]:
         except FieldError as e:
             raise raise_at(source, ("node_sets", name), e) from None
 
-    entities: dict[str, Entity] = {}
-    for kind, items in (("bar", spec.geometry.bars), ("cable", spec.geometry.cables)):
-        for i, bar in enumerate(items):
-            where = ("geometry", kind + "s", i)
-            if bar.name in entities or bar.name in model.rod_names:
-                raise source.error(where + ("name",), f"duplicate name {bar.name!r}")
-            mat, sec = mat_sec(bar, where)
-            try:
-                from .actions import _pairs
-
-                ctx0 = Context(model, Supports.free(model), Loads.none(model), model.node_position0, resolver,
-                               materials, sections, {})
-                a, c = _pairs(ctx0, bar.a, bar.b)
-            except FieldError as e:
-                raise raise_at(source, where, e) from None
-            L = np.linalg.norm(model.node_position0[c] - model.node_position0[a], axis=1)
-            if bar.rest_length is not None:
-                L = np.full(a.size, bar.rest_length)
-            elif np.any(L <= 1e-12):
-                raise source.error(where + ("b",), "zero-length element: its end nodes coincide")
-            model, idx = model.with_bars(np.column_stack([a, c]), L, mat.E * sec.A, sec.A,
-                                         np.full(a.size, kind == "cable"), names=[bar.name] * a.size,
-                                         density=np.full(a.size, mat.density))
-            entities[bar.name] = Entity(kind, bars=idx)
+    model, entities = _geometry_bars(spec, source, model, resolver, materials, sections, mat_sec)
     model, supports = _contact(spec, source, model)
     resolver.model = model
     ctx = Context(model, supports, Loads.none(model), model.node_position0.copy(), resolver,
