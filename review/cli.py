@@ -107,9 +107,55 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INVALID
 
 
-def _review(args, path: Path) -> int:
+def _print_stage(path: Path, s) -> None:
+    """``--stage``: one stage in detail (its reason, failed expectations, convergence, forces, reactions)."""
     import numpy as np
 
+    from sequencer import store
+
+    d = store.read_stage(path, s.key)
+    print(f"\nstage {s.key}: {s.attrs['reason']}")
+    if s.attrs.get("failures"):
+        print("  failed expectations:\n    " + str(s.attrs["failures"]).replace("\n", "\n    "))
+    res = d["history/residual"]
+    pick = np.unique(np.linspace(0, len(res) - 1, min(len(res), 12)).astype(int)) if len(res) else []
+    print("  convergence (iteration: relative residual): "
+          + ", ".join(f"{i}: {res[i]:.2e}" for i in pick))
+    N, M, R = d["final/axial_force"], d["final/bending_moment"], d["final/reactions"]
+    if N.size:
+        print(f"  axial force [N]: {axial_force_summary(N)}")
+    if M.size:
+        print(f"  bending moment [N m]: max |M| {np.abs(M).max():.4g} (hinge {int(np.abs(M).argmax())})")
+    rn = np.linalg.norm(R, axis=1)
+    sup = np.flatnonzero(d["supports/fixed"].any(axis=1))
+    print(f"  reactions [N]: sum {np.round(R.sum(axis=0), 6).tolist()}, max {rn.max():.4g} "
+          f"(node {int(rn.argmax())}), {sup.size} supported nodes")
+    print(f"  frames stored: {d['frames/positions'].shape[0]}; max displacement "
+          f"{s.attrs['max_displacement']:.4g} m; max utilisation {tables.util_text(s.attrs['max_utilisation'])}")
+
+
+def _class_and_mode_pictures(args, path: Path, key: str | None) -> int:
+    """``--plot-segments`` and ``--plot-mode`` (of stage ``key``, else every stage): an exit code."""
+    if args.plot_segments:
+        from .pictures import segment_class_picture
+
+        try:
+            print(f"wrote {segment_class_picture(path, beside(path, args.plot_segments), key)}")
+        except ValueError as e:
+            print(f"error: --plot-segments: {e}", file=sys.stderr)
+            return EXIT_INVALID
+    if args.plot_mode:
+        from .pictures import mode_picture
+
+        try:
+            print(f"wrote {mode_picture(path, beside(path, args.plot_mode), key)}")
+        except ValueError as e:
+            print(f"error: --plot-mode: {e}", file=sys.stderr)
+            return EXIT_INVALID
+    return EXIT_OK
+
+
+def _review(args, path: Path) -> int:
     from sequencer import store
 
     attrs, stages = store.read_run(path)
@@ -129,49 +175,16 @@ def _review(args, path: Path) -> int:
             from sequencer.errors import unknown
             print(f"error: {unknown('stage', args.stage, [s.attrs['name'] for s in stages])}", file=sys.stderr)
             return EXIT_INVALID
-        s = match[0]
-        stages = [s]  # --plot and --export show this stage only
-        d = store.read_stage(path, s.key)
-        print(f"\nstage {s.key}: {s.attrs['reason']}")
-        if s.attrs.get("failures"):
-            print("  failed expectations:\n    " + str(s.attrs["failures"]).replace("\n", "\n    "))
-        res = d["history/residual"]
-        pick = np.unique(np.linspace(0, len(res) - 1, min(len(res), 12)).astype(int)) if len(res) else []
-        print("  convergence (iteration: relative residual): "
-              + ", ".join(f"{i}: {res[i]:.2e}" for i in pick))
-        N, M, R = d["final/axial_force"], d["final/bending_moment"], d["final/reactions"]
-        if N.size:
-            print(f"  axial force [N]: {axial_force_summary(N)}")
-        if M.size:
-            print(f"  bending moment [N m]: max |M| {np.abs(M).max():.4g} (hinge {int(np.abs(M).argmax())})")
-        rn = np.linalg.norm(R, axis=1)
-        sup = np.flatnonzero(d["supports/fixed"].any(axis=1))
-        print(f"  reactions [N]: sum {np.round(R.sum(axis=0), 6).tolist()}, max {rn.max():.4g} "
-              f"(node {int(rn.argmax())}), {sup.size} supported nodes")
-        print(f"  frames stored: {d['frames/positions'].shape[0]}; max displacement "
-              f"{s.attrs['max_displacement']:.4g} m; max utilisation {tables.util_text(s.attrs['max_utilisation'])}")
+        stages = [match[0]]  # --plot and --export show this stage only
+        _print_stage(path, match[0])
 
     if args.cut_files is not None:
         code = _cut_files(path, Path(args.cut_files), args.hole_diameter)
         if code != EXIT_OK:
             return code
-    if args.plot_segments:
-        from .pictures import segment_class_picture
-
-        try:
-            out = segment_class_picture(path, beside(path, args.plot_segments), stages[0].key if args.stage else None)
-            print(f"wrote {out}")
-        except ValueError as e:
-            print(f"error: --plot-segments: {e}", file=sys.stderr)
-            return EXIT_INVALID
-    if args.plot_mode:
-        from .pictures import mode_picture
-
-        try:
-            print(f"wrote {mode_picture(path, beside(path, args.plot_mode), stages[0].key if args.stage else None)}")
-        except ValueError as e:
-            print(f"error: --plot-mode: {e}", file=sys.stderr)
-            return EXIT_INVALID
+    code = _class_and_mode_pictures(args, path, stages[0].key if args.stage else None)
+    if code != EXIT_OK:
+        return code
     if args.plot is None and args.export is None and args.xdmf is None and args.html is None \
             and args.animate is None:
         return EXIT_OK
