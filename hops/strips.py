@@ -94,10 +94,8 @@ def _v(a) -> list[float]:
     return [float(c) for c in a]
 
 
-def scenario(spec: Strips) -> tuple[dict, str]:
-    """(the scenario as a mapping, its YAML text); :class:`StripsError` for input that cannot be one."""
-    import yaml
-
+def _checked_curves(spec: Strips) -> list[np.ndarray]:
+    """The strips' curves as arrays, after the counts and pairs of the inputs are checked."""
     if not spec.curves:
         raise StripsError("Curves: give at least one curve")
     if spec.segments < 1:
@@ -116,13 +114,12 @@ def scenario(spec: Strips) -> tuple[dict, str]:
         if np.linalg.norm(c[-1] - c[0]) <= spec.tol:
             raise StripsError(f"Curves item {k}: a closed curve; FormFindStrips takes open strips")
         curves.append(c)
-    groups = [("Supports", np.asarray(spec.supports, float).reshape(-1, 3)),
-              ("MoveFrom", np.asarray(spec.move_from, float).reshape(-1, 3)),
-              ("JoinA", np.asarray(spec.join_a, float).reshape(-1, 3)),
-              ("JoinB", np.asarray(spec.join_b, float).reshape(-1, 3))]
-    targets = np.asarray(spec.move_to, float).reshape(-1, 3)
-    allq = np.concatenate([q for _, q in groups])
-    # on[i, c]: arclength of point i on curve c, NaN where it is not on it
+    return curves
+
+
+def _arclengths(spec: Strips, curves: list[np.ndarray], groups: list[tuple], allq: np.ndarray) -> np.ndarray:
+    """on[i, c]: the arclength of point i (of ``allq``, the groups' points in order) on curve c, NaN where it is
+    not on it (within ``spec.tol``); a point on no curve is refused, naming its group and item."""
     on = np.full((allq.shape[0], len(curves)), np.nan)
     nearest = np.full(allq.shape[0], np.inf)
     for c, pts in enumerate(curves):
@@ -137,6 +134,21 @@ def scenario(spec: Strips) -> tuple[dict, str]:
                 raise StripsError(f"{name} item {i}: the point {np.round(q[i], 6).tolist()} lies on no curve (the "
                                   f"nearest is {nearest[start + i]:.4g} m away; Tolerance is {spec.tol:g} m)")
         start += q.shape[0]
+    return on
+
+
+def scenario(spec: Strips) -> tuple[dict, str]:
+    """(the scenario as a mapping, its YAML text); :class:`StripsError` for input that cannot be one."""
+    import yaml
+
+    curves = _checked_curves(spec)
+    groups = [("Supports", np.asarray(spec.supports, float).reshape(-1, 3)),
+              ("MoveFrom", np.asarray(spec.move_from, float).reshape(-1, 3)),
+              ("JoinA", np.asarray(spec.join_a, float).reshape(-1, 3)),
+              ("JoinB", np.asarray(spec.join_b, float).reshape(-1, 3))]
+    targets = np.asarray(spec.move_to, float).reshape(-1, 3)
+    allq = np.concatenate([q for _, q in groups])
+    on = _arclengths(spec, curves, groups, allq)
 
     rods, divisions = [], []
     for c, pts in enumerate(curves):
