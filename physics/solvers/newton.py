@@ -38,6 +38,10 @@ from .common import (Clock, NewtonSettings, final_state, harmonic_spread, initia
 
 IMPLAUSIBLE = "implausible equilibrium: "
 """Start of the reason of an increment whose equilibrium is no structure (see common.STRAIN_LIMIT)."""
+SADDLE_SHIFT = 0.1
+"""A try stops when, with the exact Hessian (near equilibrium), two iterations in a row need a shift of at least
+this many times its diagonal and do not halve the residual: it is creeping towards an unstable equilibrium
+(the strip on edge bent about its stiff axis: 12 such iterations before its first try failed)."""
 ALIGNED = 0.5
 """No branch switch where the structure's lean from its shape as built moves its nodes along the critical
 mode's directions, node by node, to more than this (the mean |cos| weighted by both): the predictor's
@@ -276,6 +280,7 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
     # stiffens the structure) switches to the tensile part for the rest of the increment
     far_mode = "none" if system.has_bending and prescribed_motion else "tension"
     slow = 0
+    saddle = 0  # iterations in a row with the exact Hessian shifted by SADDLE_SHIFT or more, barely converging
     x_start = x
     exact_pd_at = None  # where the exact Hessian was last positive definite without a shift
     for it in range(settings.max_iter + 1):
@@ -335,6 +340,14 @@ def _iterate(system: System, prob, x: np.ndarray, settings: NewtonSettings, hist
         H = system.hessian(x, prob.dof_index, mode)
         lu, mu, tries = _shifted_factor(H, mu, settings.linear_solver)
         exact_pd_at = x if (mode == "exact" and mu == 0.0 and lu is not None) else None
+        saddle = saddle + 1 if (mode == "exact" and mu >= SADDLE_SHIFT and previous is not None
+                                and res > 0.5 * previous) else 0
+        if saddle >= 2:
+            # near an equilibrium whose Hessian needs a large shift (an unstable one: a saddle) the shifted
+            # steps creep towards it (8 % of the residual an iteration): the try fails now, and the
+            # increment's fallbacks (branch switching first) take over
+            return False, x, it, res, (f"stalled near an unstable equilibrium (the Hessian needs a shift of "
+                                       f"{mu:.2g} of its diagonal there)"), None
         if lu is None:
             return False, x, it, res, "failed: no positive definite shift of the Hessian found", None
         dx = lu(r)

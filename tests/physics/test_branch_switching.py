@@ -9,7 +9,9 @@ undid that over 698 iterations. Now an increment whose first try fails is
 tried again from the spread start stepped along the first buckling mode of
 its stress state (sign: the way the structure already leans from its shape as
 built, else the mode's largest component positive), and the whole stage takes
-52 (15 of them the failed first try). Switching before the first try takes 31
+42: the first try fails after 5 iterations, once its exact Hessian needs a shift of a
+tenth of its diagonal twice without halving the residual (it was creeping towards the
+stiff-axis state, an unstable equilibrium: 15 iterations before, 52 in all). Switching before the first try takes 31
 but costs the planar elastica (30 -> 52) and the pavilion's bend stage
 (56 -> 120 iterations, 45 s of eigen-solves) where the first try succeeds.
 """
@@ -23,11 +25,11 @@ from reference.closed_form import pinned_elastica
 from cases import run_text, strip_scenario
 
 
-def test_the_strip_on_edge_with_forks_finds_its_weak_axis_elastica_in_at_most_55_iterations(tmp_path):
+def test_the_strip_on_edge_with_forks_finds_its_weak_axis_elastica_in_at_most_45_iterations(tmp_path):
     res = run_text(tmp_path, strip_scenario(", twist: fixed"))
     (r,) = res.stages
     assert res.ok and r.stability == "stable"
-    assert r.iterations <= 55  # 52 measured; 698 without branch switching
+    assert r.iterations <= 45  # 42 measured (52 before the saddle test); 698 without branch switching
     mid = r.final_positions[20]
     # the weak-axis elastica: sideways (y), none of the hint's stiff-axis bow (z) left
     assert mid[1] == pytest.approx(pinned_elastica(0.7).rise, abs=2e-4)  # 5.8e-5 L at 40 segments
