@@ -149,28 +149,10 @@ def _element_units(dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
             np.stack(masks, axis=1) if masks else np.zeros((e, 0), np.uint8), col_unit)
 
 
-def pattern_by_blocks(element_dofs: list, dof_index: np.ndarray) -> Pattern | None:
-    """The pattern of ``pattern_by_sort``, equal to the last index, from the unique pairs of units.
-
-    Each unit (a node: dofs 3u..3u+2, or a director row: one dof) is always used with the same
-    components; the pattern is then, per pair of units that share an element, the block of their
-    used, kept dofs, and an element entry's slot is its column's start + its unit pair's offset in
-    the column + its row's rank in its unit. One sort of unit-pair keys (a ninth of the entries for
-    nodes) instead of one of every element entry. None when the assumptions do not hold (numbering
-    not 0..size-1 in dof order, a unit used with different components): then sort the entries.
-    """
-    nd = dof_index.size
-    kept = dof_index >= 0
-    size = int(kept.sum())
-    if size == 0 or not np.array_equal(dof_index[kept], np.arange(size)):
-        return None
-    nu = (nd + 2) // 3
-    di = np.full(3 * nu, -1, np.int64)
-    di[:nd] = dof_index
-    parsed = [_element_units(d) for d in element_dofs]
-    if any(d.size and d.max() >= nd for d in element_dofs):
-        return None
-    # the components each unit is used with: the same in every occurrence
+def _unit_usage(parsed: list, di: np.ndarray, nu: int):
+    """(used, nv, used_dof, rank) of the units (see ``pattern_by_blocks``): each unit's used and kept
+    components as bits, their count, per dof whether it is used, and its rank in its unit; None when a unit
+    is used with different components in different elements."""
     u_all = np.concatenate([u.ravel() for u, _, _ in parsed] + [np.zeros(0, np.int64)])
     m_all = np.concatenate([m.ravel() for _, m, _ in parsed] + [np.zeros(0, np.uint8)])
     occ = u_all >= 0
@@ -180,14 +162,17 @@ def pattern_by_blocks(element_dofs: list, dof_index: np.ndarray) -> Pattern | No
     np.bitwise_or.at(hi, u_all, m_all)
     if not np.array_equal(lo[u_all], hi[u_all]):
         return None
-    del u_all, m_all, occ
     k3 = (di >= 0).reshape(nu, 3)
     used = hi & (k3[:, 0] | (k3[:, 1] << 1) | (k3[:, 2] << 2)).astype(np.uint8)  # used and kept
     nv = _POPCOUNT[used]
     used_dof = ((used[:, None] >> np.arange(3, dtype=np.uint8)) & 1).astype(bool).reshape(-1)
     rank = _RANK[used[:, None], np.arange(3)[None, :]].reshape(-1)
+    return used, nv, used_dof, rank
 
-    # unit pairs (column unit t, row unit s) of every element, and every used unit with itself
+
+def _unit_pairs(parsed: list, nv: np.ndarray, nu: int) -> tuple[np.ndarray, np.ndarray]:
+    """(the unique keys ``column unit * nu + row unit`` of the unit pairs that share an element, and every
+    used unit with itself, sorted; each element entry's index into them, element group after group)."""
     keys = []
     for u, _, _ in parsed:
         ok = nv[np.maximum(u, 0)] > 0
@@ -203,7 +188,11 @@ def pattern_by_blocks(element_dofs: list, dof_index: np.ndarray) -> Pattern | No
     uniq, inverse = _unique_inverse(allkeys[keep])
     pair = np.zeros(allkeys.size, np.int64)
     pair[keep] = inverse
-    del inverse, keep, allkeys
+    return uniq, pair
+
+
+def _block_columns(uniq: np.ndarray, nu: int, nv: np.ndarray, used_dof: np.ndarray, di: np.ndarray, size: int):
+    """(the SymmetricPattern, each unit pair's offset in its column unit's rows) of the unit pairs ``uniq``."""
     B, A = uniq // nu, uniq % nu
     w = nv[A]
     cw = np.concatenate([[0], np.cumsum(w)])
@@ -233,8 +222,37 @@ def pattern_by_blocks(element_dofs: list, dof_index: np.ndarray) -> Pattern | No
     indptr = np.concatenate([[0], np.cumsum(collen)])
     nnz = int(indptr[-1])
     indices = E[np.repeat(src - indptr[:-1], collen) + np.arange(nnz)]
-    del E
-    csc = SymmetricPattern(indptr, indices, size)
+    return SymmetricPattern(indptr, indices, size), offset
+
+
+def pattern_by_blocks(element_dofs: list, dof_index: np.ndarray) -> Pattern | None:
+    """The pattern of ``pattern_by_sort``, equal to the last index, from the unique pairs of units.
+
+    Each unit (a node: dofs 3u..3u+2, or a director row: one dof) is always used with the same
+    components; the pattern is then, per pair of units that share an element, the block of their
+    used, kept dofs, and an element entry's slot is its column's start + its unit pair's offset in
+    the column + its row's rank in its unit. One sort of unit-pair keys (a ninth of the entries for
+    nodes) instead of one of every element entry. None when the assumptions do not hold (numbering
+    not 0..size-1 in dof order, a unit used with different components): then sort the entries.
+    """
+    nd = dof_index.size
+    kept = dof_index >= 0
+    size = int(kept.sum())
+    if size == 0 or not np.array_equal(dof_index[kept], np.arange(size)):
+        return None
+    nu = (nd + 2) // 3
+    di = np.full(3 * nu, -1, np.int64)
+    di[:nd] = dof_index
+    parsed = [_element_units(d) for d in element_dofs]
+    if any(d.size and d.max() >= nd for d in element_dofs):
+        return None
+    usage = _unit_usage(parsed, di, nu)  # the components each unit is used with: the same in every occurrence
+    if usage is None:
+        return None
+    _, nv, used_dof, rank = usage
+    uniq, pair = _unit_pairs(parsed, nv, nu)  # unit pairs (column unit t, row unit s) of every element
+    csc, offset = _block_columns(uniq, nu, nv, used_dof, di, size)
+    indptr, nnz = csc.indptr, int(csc.indptr[-1])
 
     slots = []
     base = 0
