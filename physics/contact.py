@@ -243,6 +243,46 @@ def _rod_arc(P: np.ndarray, nodes: np.ndarray, closed: bool) -> tuple[np.ndarray
     return np.concatenate([[0.0], np.cumsum(L)]), float(L.sum())
 
 
+def _joints(model, seg_nodes: np.ndarray, seg_rod: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(joint node pairs (j, 2), joint id of each): links, frame joints and nodes shared by two rods'
+    segments (a shared node is a joint with itself); joints that share a node are one joint (a bolt through
+    a splice joins three or four rods at one place)."""
+    pairs = [model.link_nodes[model.link_active]] if model.link_count else []
+    if model.joint_nodes is not None and model.joint_count:
+        pairs.append(model.joint_nodes[model.joint_active][:, 1:3])
+    joint_nodes = np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)
+    node_rods = np.zeros(model.node_count, np.int64)
+    np.add.at(node_rods, np.unique(np.column_stack([seg_nodes.ravel(), np.repeat(seg_rod, 2)]), axis=0)[:, 0], 1)
+    shared = np.flatnonzero(node_rods > 1)
+    joint_nodes = np.vstack([joint_nodes, np.column_stack([shared, shared])])
+    if not joint_nodes.size:
+        return joint_nodes, np.zeros(0, np.int64)
+    from scipy.sparse.csgraph import connected_components
+
+    graph = sp.coo_matrix((np.ones(joint_nodes.shape[0]), (joint_nodes[:, 0], joint_nodes[:, 1])),
+                          shape=(model.node_count, model.node_count))
+    _, component = connected_components(graph, directed=False)
+    return joint_nodes, component[joint_nodes[:, 0]]
+
+
+def _element_arrays(elements: list[tuple], segment_vertices: np.ndarray, s: int) -> tuple:
+    """(element segments, triangles, half widths, vertices; each segment's element) of the elements (a tube's
+    segment, or one frame edge of a ribbon with all its fibres' segments and faces), padded with -1."""
+    width_f = max(e[0].shape[1] for e in elements)
+    n_tri = max(2 * (width_f - 1), 0)
+    el_seg = np.concatenate([np.pad(e[0], ((0, 0), (0, width_f - e[0].shape[1])), constant_values=-1)
+                             for e in elements])
+    el_tri = np.concatenate([np.pad(e[1], ((0, 0), (0, n_tri - e[1].shape[1])), constant_values=-1)
+                             for e in elements])
+    el_half = np.concatenate([e[2] for e in elements])
+    el_vert = segment_vertices[np.where(el_seg >= 0, el_seg, el_seg[:, :1])].reshape(el_seg.shape[0], -1)
+    el_vert = np.where(np.repeat(el_seg >= 0, 2, axis=1), el_vert, -1)
+    seg_el = np.zeros(s, np.int64)
+    rows = np.repeat(np.arange(el_seg.shape[0]), el_seg.shape[1]).reshape(el_seg.shape)
+    seg_el[el_seg[el_seg >= 0]] = rows[el_seg >= 0]
+    return el_seg, el_tri, el_half, el_vert, seg_el
+
+
 def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBodies | None:
     """The contact primitives of a model's rods (None when no rod is a body)."""
     settings = settings or ContactSettings()
@@ -311,42 +351,10 @@ def contact_bodies(model, settings: ContactSettings | None = None) -> ContactBod
     cat = {key: np.concatenate([bl[key] for bl in blocks]) for key in blocks[0]}
     seg_nodes = cat["nodes"]
     s = seg_nodes.shape[0]
-    # joints: nodes shared by two rods' segments, links and frame joints (their node pairs)
-    pairs = [model.link_nodes[model.link_active]] if model.link_count else []
-    if model.joint_nodes is not None and model.joint_count:
-        pairs.append(model.joint_nodes[model.joint_active][:, 1:3])
-    joint_nodes = np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)
-    # a shared node is a joint with itself
-    node_rods = np.zeros(model.node_count, np.int64)
-    np.add.at(node_rods, np.unique(np.column_stack([seg_nodes.ravel(), np.repeat(cat["rod"], 2)]), axis=0)[:, 0], 1)
-    shared = np.flatnonzero(node_rods > 1)
-    joint_nodes = np.vstack([joint_nodes, np.column_stack([shared, shared])])
-    # joints that share a node are one joint: a bolt through a splice joins three or four rods at one place
-    if joint_nodes.size:
-        from scipy.sparse.csgraph import connected_components
-
-        graph = sp.coo_matrix((np.ones(joint_nodes.shape[0]), (joint_nodes[:, 0], joint_nodes[:, 1])),
-                              shape=(model.node_count, model.node_count))
-        _, component = connected_components(graph, directed=False)
-        joint_id = component[joint_nodes[:, 0]]
-    else:
-        joint_id = np.zeros(0, np.int64)
+    joint_nodes, joint_id = _joints(model, seg_nodes, cat["rod"])
     S = _near_joints(seg_nodes, cat, joint_nodes, model.node_count, joint_id)
     verts = _unique_vertices(seg_nodes, cat["edge"], cat["offset"])
-    # elements: a tube's segment, or one frame edge of a ribbon with all its fibres' segments and faces
-    width_f = max(e[0].shape[1] for e in elements)
-    el_seg = np.full((len(elements), width_f), -1, np.int64)
-    el_tri = np.full((len(elements), max(2 * (width_f - 1), 0)), -1, np.int64)
-    el_seg = np.concatenate([np.pad(e[0], ((0, 0), (0, width_f - e[0].shape[1])), constant_values=-1)
-                             for e in elements])
-    el_tri = np.concatenate([np.pad(e[1], ((0, 0), (0, el_tri.shape[1] - e[1].shape[1])), constant_values=-1)
-                             for e in elements])
-    el_half = np.concatenate([e[2] for e in elements])
-    el_vert = verts[2][np.where(el_seg >= 0, el_seg, el_seg[:, :1])].reshape(el_seg.shape[0], -1)
-    el_vert = np.where(np.repeat(el_seg >= 0, 2, axis=1), el_vert, -1)
-    seg_el = np.zeros(s, np.int64)
-    rows = np.repeat(np.arange(el_seg.shape[0]), el_seg.shape[1]).reshape(el_seg.shape)
-    seg_el[el_seg[el_seg >= 0]] = rows[el_seg >= 0]
+    el_seg, el_tri, el_half, el_vert, seg_el = _element_arrays(elements, verts[2], s)
     return ContactBodies(segment_nodes=seg_nodes, segment_edge=cat["edge"], segment_offset=cat["offset"],
                          segment_radius=cat["radius"], segment_rod=cat["rod"], segment_arc=cat["arc"],
                          segment_reach=cat["reach"], segment_joint=S, vertex_segment=verts[0],
