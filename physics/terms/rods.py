@@ -210,6 +210,81 @@ CHUNK = 2048
 core's cache."""
 
 
+def _reference_hessians(e_cnt, te, tf, kb, chi, k1, k2, dt1, dt2, d1e, d1f, d2e, d2f, ie, jf, tt, live, Le, Lf):
+    """(e, 3, 11, 11) the Hessians of the strains (kappa1, kappa2, m) of ``FramedRods._derivatives`` (the
+    element-major reference form), from its geometry: tangents, curvature binormal, directors and their
+    sums over chi, inverse edge lengths, the angle levers and which elements are live (not a clamp's ghost)."""
+    I3 = _EYE[None]
+    ee2, ff2, ef_ = ie * ie, jf * jf, ie * jf
+    tto = _outer(tt, tt)
+    H = np.zeros((e_cnt, 3, 11, 11))
+
+    def edge_hessians(k, kk, dtk, dke, dkf, sgn):
+        """Second derivatives of kappa_k with respect to (e, f), as in Jawed et al.'s primer.
+
+        sgn +1 for kappa1 (with the d2 directors), -1 for kappa2 (with d1).
+        """
+        a = _cross(tf, dtk)  # tf x d~
+        b = _cross(te, dtk)  # te x d~
+        Hee = (ee2[:, None, None] * (2 * kk[:, None, None] * tto - sgn * (_outer(a, tt) + _outer(tt, a)))
+               - (kk / chi * ee2)[:, None, None] * (I3 - _outer(te, te))
+               + sgn * (0.25 * ee2)[:, None, None] * (_outer(kb, dke) + _outer(dke, kb)))
+        Hff = (ff2[:, None, None] * (2 * kk[:, None, None] * tto + sgn * (_outer(b, tt) + _outer(tt, b)))
+               - (kk / chi * ff2)[:, None, None] * (I3 - _outer(tf, tf))
+               + sgn * (0.25 * ff2)[:, None, None] * (_outer(kb, dkf) + _outer(dkf, kb)))
+        Hef = (-(kk / chi * ef_)[:, None, None] * (I3 + _outer(te, tf))
+               + ef_[:, None, None] * (2 * kk[:, None, None] * tto - sgn * _outer(a, tt) + sgn * _outer(tt, b)
+                                       - sgn * _skew(dtk)))
+        return Hee, Hef, Hff
+
+    blocks = [
+        edge_hessians(0, k1, dt2, d2e, d2f, 1.0),
+        edge_hessians(1, k2, dt1, d1e, d1f, -1.0),
+    ]
+    # twist
+    Hee = -(0.25 * ee2)[:, None, None] * (_outer(kb, te + tt) + _outer(te + tt, kb))
+    Hff = -(0.25 * ff2)[:, None, None] * (_outer(kb, tf + tt) + _outer(tf + tt, kb))
+    Hef = (0.5 * ef_)[:, None, None] * ((2.0 / chi)[:, None, None] * _skew(te) - _outer(kb, tt))
+    blocks.append((Hee, Hef, Hff))
+    for k, (Hee, Hef, Hff) in enumerate(blocks):
+        Hee, Hef = live[:, None, None] * Hee, live[:, None, None] * Hef
+        Hfe = np.swapaxes(Hef, 1, 2)
+        h = H[:, k]
+        h[:, 0:3, 0:3] = Hee
+        h[:, 0:3, 3:6] = -Hee + Hef
+        h[:, 0:3, 6:9] = -Hef
+        h[:, 3:6, 0:3] = -Hee + Hfe
+        h[:, 3:6, 3:6] = Hee - Hef - Hfe + Hff
+        h[:, 3:6, 6:9] = Hef - Hff
+        h[:, 6:9, 0:3] = -Hfe
+        h[:, 6:9, 3:6] = Hfe - Hff
+        h[:, 6:9, 6:9] = Hff
+    # angle blocks of the curvatures (the twist is linear in the angles)
+    H[:, 0, 9, 9] = -0.5 * _dot(kb, d2e) / Le**2
+    H[:, 0, 10, 10] = -0.5 * _dot(kb, d2f) / Lf**2
+    H[:, 1, 9, 9] = 0.5 * _dot(kb, d1e) / Le**2
+    H[:, 1, 10, 10] = 0.5 * _dot(kb, d1f) / Lf**2
+    # mixed edge-angle blocks: d/dtheta of the edge gradients
+    mixed = {
+        (0, 9): (ie[:, None] * (0.5 * _dot(kb, d1e)[:, None] * tt - _cross(tf, d1e) / chi[:, None]),
+                 jf[:, None] * (0.5 * _dot(kb, d1e)[:, None] * tt + _cross(te, d1e) / chi[:, None]), Le),
+        (0, 10): (ie[:, None] * (0.5 * _dot(kb, d1f)[:, None] * tt - _cross(tf, d1f) / chi[:, None]),
+                  jf[:, None] * (0.5 * _dot(kb, d1f)[:, None] * tt + _cross(te, d1f) / chi[:, None]), Lf),
+        (1, 9): (ie[:, None] * (0.5 * _dot(kb, d2e)[:, None] * tt - _cross(tf, d2e) / chi[:, None]),
+                 jf[:, None] * (0.5 * _dot(kb, d2e)[:, None] * tt + _cross(te, d2e) / chi[:, None]), Le),
+        (1, 10): (ie[:, None] * (0.5 * _dot(kb, d2f)[:, None] * tt - _cross(tf, d2f) / chi[:, None]),
+                  jf[:, None] * (0.5 * _dot(kb, d2f)[:, None] * tt + _cross(te, d2f) / chi[:, None]), Lf),
+    }
+    for (k, j), (ge, gf, L) in mixed.items():
+        ge = live[:, None] * ge
+        col = np.concatenate([-ge, ge - gf, gf], axis=1) / L[:, None]
+        H[:, k, 0:9, j] = col
+        H[:, k, j, 0:9] = col
+    H[:, :, 9, :] *= live[:, None, None]
+    H[:, :, :, 9] *= live[:, None, None]
+    return H
+
+
 class FramedRods:
     """Energy, generalized forces and Hessian of the framed hinges of a model.
 
@@ -375,78 +450,12 @@ class FramedRods:
         q = np.column_stack([k1, k2, m])
         if not hessian:
             return q, grad, None
-        I3 = _EYE[None]
-        ee2, ff2, ef_ = ie * ie, jf * jf, ie * jf
-        tto = _outer(tt, tt)
         if weighted:
             W = self._edge_hessian(X, stress=True, material=False)
             W = _to_element(_to_element(W, False, 0), False, 1)
             return q, grad, np.ascontiguousarray(W.transpose(2, 0, 1))
-        H = np.zeros((e_cnt, 3, 11, 11))
-
-        def edge_hessians(k, kk, dtk, dke, dkf, sgn):
-            """Second derivatives of kappa_k with respect to (e, f), as in Jawed et al.'s primer.
-
-            sgn +1 for kappa1 (with the d2 directors), -1 for kappa2 (with d1).
-            """
-            a = _cross(tf, dtk)  # tf x d~
-            b = _cross(te, dtk)  # te x d~
-            Hee = (ee2[:, None, None] * (2 * kk[:, None, None] * tto - sgn * (_outer(a, tt) + _outer(tt, a)))
-                   - (kk / chi * ee2)[:, None, None] * (I3 - _outer(te, te))
-                   + sgn * (0.25 * ee2)[:, None, None] * (_outer(kb, dke) + _outer(dke, kb)))
-            Hff = (ff2[:, None, None] * (2 * kk[:, None, None] * tto + sgn * (_outer(b, tt) + _outer(tt, b)))
-                   - (kk / chi * ff2)[:, None, None] * (I3 - _outer(tf, tf))
-                   + sgn * (0.25 * ff2)[:, None, None] * (_outer(kb, dkf) + _outer(dkf, kb)))
-            Hef = (-(kk / chi * ef_)[:, None, None] * (I3 + _outer(te, tf))
-                   + ef_[:, None, None] * (2 * kk[:, None, None] * tto - sgn * _outer(a, tt) + sgn * _outer(tt, b)
-                                           - sgn * _skew(dtk)))
-            return Hee, Hef, Hff
-
-        blocks = [
-            edge_hessians(0, k1, dt2, d2e, d2f, 1.0),
-            edge_hessians(1, k2, dt1, d1e, d1f, -1.0),
-        ]
-        # twist
-        Hee = -(0.25 * ee2)[:, None, None] * (_outer(kb, te + tt) + _outer(te + tt, kb))
-        Hff = -(0.25 * ff2)[:, None, None] * (_outer(kb, tf + tt) + _outer(tf + tt, kb))
-        Hef = (0.5 * ef_)[:, None, None] * ((2.0 / chi)[:, None, None] * _skew(te) - _outer(kb, tt))
-        blocks.append((Hee, Hef, Hff))
-        for k, (Hee, Hef, Hff) in enumerate(blocks):
-            Hee, Hef = live[:, None, None] * Hee, live[:, None, None] * Hef
-            Hfe = np.swapaxes(Hef, 1, 2)
-            h = H[:, k]
-            h[:, 0:3, 0:3] = Hee
-            h[:, 0:3, 3:6] = -Hee + Hef
-            h[:, 0:3, 6:9] = -Hef
-            h[:, 3:6, 0:3] = -Hee + Hfe
-            h[:, 3:6, 3:6] = Hee - Hef - Hfe + Hff
-            h[:, 3:6, 6:9] = Hef - Hff
-            h[:, 6:9, 0:3] = -Hfe
-            h[:, 6:9, 3:6] = Hfe - Hff
-            h[:, 6:9, 6:9] = Hff
-        # angle blocks of the curvatures (the twist is linear in the angles)
-        H[:, 0, 9, 9] = -0.5 * _dot(kb, d2e) / Le**2
-        H[:, 0, 10, 10] = -0.5 * _dot(kb, d2f) / Lf**2
-        H[:, 1, 9, 9] = 0.5 * _dot(kb, d1e) / Le**2
-        H[:, 1, 10, 10] = 0.5 * _dot(kb, d1f) / Lf**2
-        # mixed edge-angle blocks: d/dtheta of the edge gradients
-        mixed = {
-            (0, 9): (ie[:, None] * (0.5 * _dot(kb, d1e)[:, None] * tt - _cross(tf, d1e) / chi[:, None]),
-                     jf[:, None] * (0.5 * _dot(kb, d1e)[:, None] * tt + _cross(te, d1e) / chi[:, None]), Le),
-            (0, 10): (ie[:, None] * (0.5 * _dot(kb, d1f)[:, None] * tt - _cross(tf, d1f) / chi[:, None]),
-                      jf[:, None] * (0.5 * _dot(kb, d1f)[:, None] * tt + _cross(te, d1f) / chi[:, None]), Lf),
-            (1, 9): (ie[:, None] * (0.5 * _dot(kb, d2e)[:, None] * tt - _cross(tf, d2e) / chi[:, None]),
-                     jf[:, None] * (0.5 * _dot(kb, d2e)[:, None] * tt + _cross(te, d2e) / chi[:, None]), Le),
-            (1, 10): (ie[:, None] * (0.5 * _dot(kb, d2f)[:, None] * tt - _cross(tf, d2f) / chi[:, None]),
-                      jf[:, None] * (0.5 * _dot(kb, d2f)[:, None] * tt + _cross(te, d2f) / chi[:, None]), Lf),
-        }
-        for (k, j), (ge, gf, L) in mixed.items():
-            ge = live[:, None] * ge
-            col = np.concatenate([-ge, ge - gf, gf], axis=1) / L[:, None]
-            H[:, k, 0:9, j] = col
-            H[:, k, j, 0:9] = col
-        H[:, :, 9, :] *= live[:, None, None]
-        H[:, :, :, 9] *= live[:, None, None]
+        H = _reference_hessians(e_cnt, te, tf, kb, chi, k1, k2, dt1, dt2, d1e, d1f, d2e, d2f, ie, jf, tt, live,
+                                Le, Lf)
         return q, grad, H
 
     def _edge_gradients(self, X: np.ndarray, sl: slice = slice(None)):
