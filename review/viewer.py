@@ -20,6 +20,7 @@ drawn exactly as before (lines only).
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -154,6 +155,101 @@ CAMERA_EYE = dict(x=0.9, y=-1.1, z=0.6)
 """The first camera (scene units: the box of :func:`scene_box`, its largest side 1): the whole box in view."""
 
 
+@dataclass
+class _View:
+    """What the viewer draws of every stage's frame: the member masks, the ribbons and their mesh layout,
+    and the colour ranges and bars (see ``build_figure``)."""
+
+    rod_mask: dict
+    line_mask: dict
+    cable_mask: dict
+    rib: dict
+    layout: "RibbonMesh | None"
+    framed: bool
+    cables: bool
+    bmax: float
+    nmax: float
+    bar_b: dict
+    bar_n: dict
+
+    def traces(self, s: StageData, fr) -> list[dict]:
+        """The trace data of one frame: members by bending, by axial force, supports, the ribbons in both
+        colourings (framed runs), the cables (where there are any)."""
+        _, x, b, n, director = fr
+        rb = self.rod_mask[s.key] & self.line_mask[s.key]
+        lines = self.line_mask[s.key]
+        xb, yb, zb, cb = _segments(x, s.bars[rb], b[rb])
+        xa, ya, za, ca = _segments(x, s.bars[lines], n[lines])
+        sup = s.supported
+        out = [
+            dict(x=xb, y=yb, z=zb, line=dict(color=cb, cmin=0.0, cmax=self.bmax, colorscale="Plasma", width=6,
+                                              colorbar=self.bar_b)),
+            dict(x=xa, y=ya, z=za, line=dict(color=ca, cmin=-self.nmax, cmax=self.nmax, colorscale="RdBu_r",
+                                              width=6, colorbar=self.bar_n)),
+            dict(x=x[sup, 0].tolist(), y=x[sup, 1].tolist(), z=x[sup, 2].tolist()),
+        ]
+        if self.framed:
+            r = self.rib[s.key]
+            if r is None or director is None:
+                empty = dict(x=[], y=[], z=[], i=[], j=[], k=[], intensity=[])
+                mb, mn = empty, empty
+            else:
+                mb, mn = self.layout.mesh(r, x, director, b), self.layout.mesh(r, x, director, n)
+            out += [dict(mb, cmin=0.0, cmax=self.bmax, colorscale="Plasma", colorbar=self.bar_b),
+                    dict(mn, cmin=-self.nmax, cmax=self.nmax, colorscale="RdBu_r", colorbar=self.bar_n)]
+        if self.cables:
+            cm = self.cable_mask[s.key]
+            xc, yc, zc, _ = _segments(x, s.bars[cm], np.zeros(int(cm.sum())))
+            out.append(dict(x=xc, y=yc, z=zc))
+        return out
+
+
+def _member_masks(run: Run, stages: list[StageData], rib: dict) -> tuple[dict, dict, dict]:
+    """Per stage key: the members drawn as lines (all active ones but the ribbons' edges), the rods'
+    members, and the cables."""
+    line_mask = {}
+    for s in stages:
+        line_mask[s.key] = s.active.copy()
+        if rib[s.key] is not None:
+            line_mask[s.key][rib[s.key].bars] = False
+    rod_mask = {s.key: (run.bar_rod(s) >= 0) & s.active for s in stages}
+    cable_mask = {s.key: s.active & s.data["model/bar_tension_only"].astype(bool) for s in stages}
+    return line_mask, rod_mask, cable_mask
+
+
+def _stage_table(go, stages: list[StageData]):
+    """The stage table under the 3D view (a plotly Table)."""
+    head = ["#", "stage", "solver", "converged", "iterations", "residual", "wall [s]", "max disp. [m]",
+            "max reaction [N]", "max util."]
+    a = [s.attrs for s in stages]
+    cells = [[int(x["index"]) for x in a], [s.name for s in stages], [x["solver"] for x in a],
+             ["yes" if x["converged"] else "NO" for x in a],
+             [int(x["iterations"]) for x in a], [f"{x['residual']:.2e}" for x in a],
+             [f"{x['wall_s']:.2f}" for x in a], [f"{x['max_displacement']:.4g}" for x in a],
+             [f"{x['max_reaction']:.4g}" for x in a],
+             [tables.util_cell(x.get("max_utilisation", float("nan"))) for x in a]]
+    return go.Table(header=dict(values=head, fill_color="#dde4ee"), cells=dict(values=cells))
+
+
+def _model_box(stages: list[StageData], frames: dict, rib: dict):
+    """(ranges, aspect ratio) of one box around every stage's shown frames and their ribbons."""
+    pts = []
+    for s in stages:
+        for fr in frames[s.key]:
+            pts.append(fr[1][np.unique(s.bars[s.active])] if s.active.any() else fr[1])
+            if rib[s.key] is not None and fr[4] is not None and rib[s.key].shown.any():
+                pts.append(rib[s.key].corners(fr[1], fr[4])[rib[s.key].shown].reshape(-1, 3))
+    return scene_box(np.concatenate(pts))
+
+
+def _ribbon_layout(frames: dict, rib: dict) -> "RibbonMesh":
+    """The ribbons' mesh over every stage's shown frames (shared vertices where no stage hides a ribbon)."""
+    rb0 = next(r for r in rib.values() if r is not None)
+    every = all(r is None or r.shown.all() for r in rib.values())
+    states = [(fr[1], fr[4]) for k in frames for fr in frames[k] if fr[4] is not None]
+    return RibbonMesh(rb0, states, shared=every)
+
+
 def build_figure(run: Run, opening: int = 0):
     """The viewer's figure, showing stage ``opening`` (its index in ``run.stages``) at its final state."""
     go, make_subplots = _plotly()
@@ -168,21 +264,10 @@ def build_figure(run: Run, opening: int = 0):
     frames = {s.key: _stage_frames(run, s) for s in stages}
     rib = {s.key: ribbons(run, s) for s in stages}
     framed = any(r is not None for r in rib.values())
-    line_mask = {}  # members drawn as lines: all but the ribbon edges
-    for s in stages:
-        line_mask[s.key] = s.active.copy()
-        if rib[s.key] is not None:
-            line_mask[s.key][rib[s.key].bars] = False
-    rod_mask = {s.key: (run.bar_rod(s) >= 0) & s.active for s in stages}
-    cable_mask = {s.key: s.active & s.data["model/bar_tension_only"].astype(bool) for s in stages}
+    line_mask, rod_mask, cable_mask = _member_masks(run, stages, rib)
     cables = any(m.any() for m in cable_mask.values())  # a cable trace only where the run has cables
     mesh_traces = {3, 4} if framed else set()
-    layout = None
-    if framed:
-        rb0 = next(r for r in rib.values() if r is not None)
-        every = all(r is None or r.shown.all() for r in rib.values())  # no stage hides a ribbon: share vertices
-        states = [(fr[1], fr[4]) for k in frames for fr in frames[k] if fr[4] is not None]
-        layout = RibbonMesh(rb0, states, shared=every)
+    layout = _ribbon_layout(frames, rib) if framed else None
     # colour ranges from the final (equilibrium) states, as in the stage table; transient iterates saturate
     bmax = max(stage_peak(run, s) for s in stages)  # the true peak: hinges, splices, the stored maximum
     nmax = max(float(np.max(np.abs(fr[-1][3][s.active]), initial=0.0)) for s, fr in zip(stages, frames.values()))
@@ -193,34 +278,7 @@ def build_figure(run: Run, opening: int = 0):
     mesh_style = dict(intensitymode="cell", flatshading=True, hoverinfo="skip", showlegend=False,
                       lighting=dict(ambient=0.85, diffuse=0.25, specular=0.0, roughness=1.0))
 
-    def traces(s: StageData, fr):
-        _, x, b, n, director = fr
-        rb = rod_mask[s.key] & line_mask[s.key]
-        lines = line_mask[s.key]
-        xb, yb, zb, cb = _segments(x, s.bars[rb], b[rb])
-        xa, ya, za, ca = _segments(x, s.bars[lines], n[lines])
-        sup = s.supported
-        out = [
-            dict(x=xb, y=yb, z=zb, line=dict(color=cb, cmin=0.0, cmax=bmax, colorscale="Plasma", width=6,
-                                              colorbar=bar_b)),
-            dict(x=xa, y=ya, z=za, line=dict(color=ca, cmin=-nmax, cmax=nmax, colorscale="RdBu_r", width=6,
-                                              colorbar=bar_n)),
-            dict(x=x[sup, 0].tolist(), y=x[sup, 1].tolist(), z=x[sup, 2].tolist()),
-        ]
-        if framed:
-            r = rib[s.key]
-            if r is None or director is None:
-                empty = dict(x=[], y=[], z=[], i=[], j=[], k=[], intensity=[])
-                mb, mn = empty, empty
-            else:
-                mb, mn = layout.mesh(r, x, director, b), layout.mesh(r, x, director, n)
-            out += [dict(mb, cmin=0.0, cmax=bmax, colorscale="Plasma", colorbar=bar_b),
-                    dict(mn, cmin=-nmax, cmax=nmax, colorscale="RdBu_r", colorbar=bar_n)]
-        if cables:
-            xc, yc, zc, _ = _segments(x, s.bars[cable_mask[s.key]], np.zeros(int(cable_mask[s.key].sum())))
-            out.append(dict(x=xc, y=yc, z=zc))
-        return out
-
+    traces = _View(rod_mask, line_mask, cable_mask, rib, layout, framed, cables, bmax, nmax, bar_b, bar_n).traces
     def trace(t: dict, k: int):
         """The trace object of a traces() entry (k: its index)."""
         return go.Mesh3d(**t, **mesh_style) if k in mesh_traces else go.Scatter3d(**t)
@@ -247,16 +305,7 @@ def build_figure(run: Run, opening: int = 0):
         fig.add_trace(go.Scatter3d(mode="lines", name="cables", hoverinfo="skip",
                                    line=dict(color=CABLE_COLOUR, width=9, dash="dash"), **t0[-1]), row=1, col=1)
     shown_traces = list(range(len(t0)))
-    head = ["#", "stage", "solver", "converged", "iterations", "residual", "wall [s]", "max disp. [m]",
-            "max reaction [N]", "max util."]
-    a = [s.attrs for s in stages]
-    cells = [[int(x["index"]) for x in a], [s.name for s in stages], [x["solver"] for x in a],
-             ["yes" if x["converged"] else "NO" for x in a],
-             [int(x["iterations"]) for x in a], [f"{x['residual']:.2e}" for x in a],
-             [f"{x['wall_s']:.2f}" for x in a], [f"{x['max_displacement']:.4g}" for x in a],
-             [f"{x['max_reaction']:.4g}" for x in a],
-             [tables.util_cell(x.get("max_utilisation", float("nan"))) for x in a]]
-    fig.add_trace(go.Table(header=dict(values=head, fill_color="#dde4ee"), cells=dict(values=cells)), row=2, col=1)
+    fig.add_trace(_stage_table(go, stages), row=2, col=1)
 
     # one slider over every stage's frames; the stage menu jumps to a stage's final state. Both animate to a
     # named frame, so plotly keeps the slider on the frame shown, and no menu entry repeats a frame's data.
@@ -265,9 +314,7 @@ def build_figure(run: Run, opening: int = 0):
     for s in stages:
         for j, fr in enumerate(frames[s.key]):
             name = f"{s.key}/{j}"
-            data = []
-            for k, t in enumerate(traces(s, fr)):
-                data.append(trace(t, k))
+            data = [trace(t, k) for k, t in enumerate(traces(s, fr))]
             plot_frames.append(go.Frame(name=name, data=data, traces=shown_traces))
             steps.append(dict(method="animate", label=f"{s.key}: {fr[0]}", args=[[name], jump]))
         buttons.append(dict(method="animate", label=s.key, args=[[f"{s.key}/{len(frames[s.key]) - 1}"], jump]))
@@ -276,14 +323,7 @@ def build_figure(run: Run, opening: int = 0):
     start = sum(len(frames[s.key]) for s in stages[:opening + 1]) - 1
     sliders = [dict(active=start, steps=steps, x=0.07, len=0.86, y=0.235, yanchor="bottom",
                     font=ticks, currentvalue=dict(prefix="", font=dict(size=12, color="#333")), pad=dict(t=0, b=0))]
-    # the first camera frames the whole model: every stage's shown frames (and ribbons) in one box
-    pts = []
-    for s in stages:
-        for fr in frames[s.key]:
-            pts.append(fr[1][np.unique(s.bars[s.active])] if s.active.any() else fr[1])
-            if rib[s.key] is not None and fr[4] is not None and rib[s.key].shown.any():
-                pts.append(rib[s.key].corners(fr[1], fr[4])[rib[s.key].shown].reshape(-1, 3))
-    box, aspect = scene_box(np.concatenate(pts))
+    box, aspect = _model_box(stages, frames, rib)  # the first camera frames every stage's shown frames
     colour_buttons = [
         dict(method="restyle", label="colour: bending",
              args=[{"visible": [True, False, True] + ([True, False] if framed else []) + [True] * cables + [True]}]),
