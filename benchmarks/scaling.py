@@ -174,6 +174,49 @@ class _Breakdown:
         return False
 
 
+def _converge_rows(m, supports, loads, n: int, explicit: bool, explicit_steps: int, converge_repeats: int,
+                   solver: str) -> list[dict]:
+    """Rows of the solves to convergence at one size (Newton, the median of ``converge_repeats`` fresh stages
+    with where its time went; the explicit solvers once, with a step budget)."""
+    rows = []
+    methods = ["newton"] + (["dynamic_relaxation", "verlet"] if explicit else [])
+    for method in methods:
+        s = (settings_for(method, linear_solver=LINEAR_SOLVER) if method == "newton"
+             else settings_for(method, max_iter=explicit_steps))
+        runs = []
+        for _ in range(converge_repeats if method == "newton" else 1):
+            linalg._SYMBOLIC.clear()
+            linalg._PARDISO.clear()
+            _system._PATTERN_CACHE.pop(m, None)  # the stage builds its pattern and analysis, as a run does
+            with _Breakdown() as bd:
+                t0 = time.perf_counter()
+                state, rep = solve(m, supports, loads, None, s, method=method)
+                wall = time.perf_counter() - t0
+            runs.append((wall, bd, state, rep))
+        runs.sort(key=lambda r: r[0])
+        wall, bd, state, rep = runs[len(runs) // 2]  # the median run (its own breakdown)
+        spread = f"; {len(runs)} runs {runs[0][0]:.3g}-{runs[-1][0]:.3g} s, median" if len(runs) > 1 else ""
+        sag = float(-state.position[:, 2].min())
+        rows.append(dict(nodes=n, quantity="converge", solver=method, wall_s=wall, iterations=rep.iterations,
+                         converged=rep.converged, repeats=len(runs), per_node_ns=1e9 * wall / n,
+                         detail=f"sag {sag:.4g} m; {rep.reason.split(';')[0][:110]}{spread}"))
+        if method == "newton":
+            for key, what in [("hessian", "Hessian assemblies"),
+                              ("factorisation", f"factorisations ({solver}, symbolic analysis included)"),
+                              ("solve", "solves")]:
+                rows.append(dict(nodes=n, quantity=f"converge_{key}", solver=method, wall_s=bd.t[key],
+                                 iterations=bd.n[key], repeats=1, per_node_ns=1e9 * bd.t[key] / n,
+                                 detail=f"{bd.n[key]} {what} in the median stage"))
+            rows.append(dict(nodes=n, quantity="converge_pattern", solver=method, wall_s=bd.pattern_t, repeats=1,
+                             per_node_ns=1e9 * bd.pattern_t / n,
+                             detail="of the assemblies: pattern look-ups and its one build "
+                                    "(once per model and support set)"))
+            rest = wall - sum(bd.t.values())
+            rows.append(dict(nodes=n, quantity="converge_rest", solver=method, wall_s=rest, repeats=1,
+                             per_node_ns=1e9 * rest / n, detail="forces, line search, bookkeeping"))
+    return rows
+
+
 def measure_size(k: int, explicit: bool, explicit_steps: int, converge: bool, repeats: int,
                  converge_repeats: int = 3) -> list[dict]:
     m, supports, loads, t_build = gridshell(k)
@@ -238,41 +281,7 @@ def measure_size(k: int, explicit: bool, explicit_steps: int, converge: bool, re
     del lu
 
     if converge:
-        methods = ["newton"] + (["dynamic_relaxation", "verlet"] if explicit else [])
-        for method in methods:
-            s = (settings_for(method, linear_solver=LINEAR_SOLVER) if method == "newton"
-                 else settings_for(method, max_iter=explicit_steps))
-            runs = []
-            for _ in range(converge_repeats if method == "newton" else 1):
-                linalg._SYMBOLIC.clear()
-                linalg._PARDISO.clear()
-                _system._PATTERN_CACHE.pop(m, None)  # the stage builds its pattern and analysis, as a run does
-                with _Breakdown() as bd:
-                    t0 = time.perf_counter()
-                    state, rep = solve(m, supports, loads, None, s, method=method)
-                    wall = time.perf_counter() - t0
-                runs.append((wall, bd, state, rep))
-            runs.sort(key=lambda r: r[0])
-            wall, bd, state, rep = runs[len(runs) // 2]  # the median run (its own breakdown)
-            spread = f"; {len(runs)} runs {runs[0][0]:.3g}-{runs[-1][0]:.3g} s, median" if len(runs) > 1 else ""
-            sag = float(-state.position[:, 2].min())
-            rows.append(dict(nodes=n, quantity="converge", solver=method, wall_s=wall, iterations=rep.iterations,
-                             converged=rep.converged, repeats=len(runs), per_node_ns=1e9 * wall / n,
-                             detail=f"sag {sag:.4g} m; {rep.reason.split(';')[0][:110]}{spread}"))
-            if method == "newton":
-                for key, what in [("hessian", "Hessian assemblies"),
-                                  ("factorisation", f"factorisations ({solver}, symbolic analysis included)"),
-                                  ("solve", "solves")]:
-                    rows.append(dict(nodes=n, quantity=f"converge_{key}", solver=method, wall_s=bd.t[key],
-                                     iterations=bd.n[key], repeats=1, per_node_ns=1e9 * bd.t[key] / n,
-                                     detail=f"{bd.n[key]} {what} in the median stage"))
-                rows.append(dict(nodes=n, quantity="converge_pattern", solver=method, wall_s=bd.pattern_t, repeats=1,
-                                 per_node_ns=1e9 * bd.pattern_t / n,
-                                 detail="of the assemblies: pattern look-ups and its one build "
-                                        "(once per model and support set)"))
-                rest = wall - sum(bd.t.values())
-                rows.append(dict(nodes=n, quantity="converge_rest", solver=method, wall_s=rest, repeats=1,
-                                 per_node_ns=1e9 * rest / n, detail="forces, line search, bookkeeping"))
+        rows += _converge_rows(m, supports, loads, n, explicit, explicit_steps, converge_repeats, solver)
     for r in rows:
         for key, value in meta.items():
             r.setdefault(key, value)

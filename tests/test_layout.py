@@ -178,3 +178,22 @@ def test_no_test_imports_another_test_module():
     tests = {p.stem for p in (ROOT / "tests").rglob("test_*.py")}
     offenders = {p.name: sorted(_imports(p) & tests) for p in (ROOT / "tests").rglob("test_*.py")}
     assert not {k: v for k, v in offenders.items() if v}
+
+
+MAX_FUNCTION_LINES = 100
+
+
+def test_no_function_is_longer_than_100_lines():
+    """Every function and method of the packages, the scenarios' generators, the benchmarks and the tests
+    fits in 100 lines (decorators and docstring included): a longer one is split where it does two things."""
+    folders = PACKAGES + ("scenarios", "benchmarks", "tests")
+    long = []
+    for folder in folders:
+        for path in _files(folder):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    first = min([node.lineno] + [d.lineno for d in node.decorator_list])
+                    if node.end_lineno - first + 1 > MAX_FUNCTION_LINES:
+                        long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} "
+                                    f"({node.end_lineno - first + 1} lines)")
+    assert not long, long

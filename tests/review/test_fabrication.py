@@ -102,6 +102,57 @@ def rebuilt_positions(row: dict, facts: dict) -> np.ndarray:
     return np.column_stack([np.interp(row["holes"][:, 0], s_nodes, x[:, k]) for k in range(3)])
 
 
+def _check_dxf(path, rows: list[dict], by_id: dict) -> None:
+    """The DXF of the cut files against the parts' rows (parts.csv)."""
+    # the DXF: metres, one layer per strip, outlines closed at their sheet places, holes, labels
+    doc = ezdxf.readfile(path)
+    assert doc.header["$INSUNITS"] == 6
+    msp = doc.modelspace()
+    boxes = []
+    for r in rows:
+        layer = f"S{r['strip']:03d}"
+        assert layer in doc.layers
+        polys = [e for e in msp.query(f'LWPOLYLINE[layer=="{layer}"]')
+                 if len(e) == len(r["outline"])
+                 and np.allclose(np.array(e.get_points("xy")), r["outline"] + r["sheet"], atol=1e-12, rtol=0)]
+        assert len(polys) == 1 and polys[0].closed
+        on_sheet = r["outline"] + r["sheet"]
+        boxes.append(on_sheet.min(axis=0).tolist() + on_sheet.max(axis=0).tolist())
+    assert len(msp.query("LWPOLYLINE")) == 4
+    circles = msp.query("CIRCLE")
+    assert len(circles) == 2 and all(c.dxf.radius == pytest.approx(0.005) for c in circles)
+    centres = sorted(tuple(c.dxf.center)[:2] for c in circles)
+    want_centres = sorted(tuple(by_id[k]["sheet"] + [by_id[k]["holes"][0, 0], 0.0]) for k in ("a1", "b1"))
+    assert np.allclose(centres, want_centres, atol=1e-12, rtol=0)
+    assert sorted(t.dxf.text for t in msp.query("TEXT")) == sorted(r["label"] for r in rows)
+    for i, a in enumerate(boxes):  # no two parts overlap on the sheet
+        for b in boxes[i + 1:]:
+            assert a[2] < b[0] or b[2] < a[0] or a[3] < b[1] or b[3] < a[1], (a, b)
+
+
+def _check_3dm(path, rows: list[dict]) -> None:
+    """The 3dm of the cut files against the parts' rows (parts.csv)."""
+    # the 3dm: metres, a layer per strip, closed outlines, circles and text dots named after their parts
+    m3 = r3.File3dm.Read(str(path))
+    assert str(m3.Settings.ModelUnitSystem).endswith("Meters")
+    layers = [m3.Layers[i].Name for i in range(len(m3.Layers))]
+    assert layers == ["S000", "S001"]
+    for r in rows:
+        objs = [ob for ob in m3.Objects if ob.Attributes.Name == r["id"]]
+        assert all(layers[ob.Attributes.LayerIndex] == f"S{r['strip']:03d}" for ob in objs)
+        (curve,) = [ob.Geometry for ob in objs if isinstance(ob.Geometry, r3.PolylineCurve)]
+        pts = np.array([[curve.Point(i).X, curve.Point(i).Y] for i in range(curve.PointCount)])
+        assert curve.IsClosed and np.allclose(pts[:-1], r["outline"] + r["sheet"], atol=1e-12, rtol=0)
+        rings = [ob.Geometry.TryGetCircle() for ob in objs
+                 if isinstance(ob.Geometry, r3.NurbsCurve) and ob.Geometry.IsCircle()]  # rhino3dm's circles
+        assert len(rings) == r["holes"].shape[0] and all(c.Radius == pytest.approx(0.005) for c in rings)
+        got = np.array([[c.Center.X, c.Center.Y] for c in rings]).reshape(-1, 2)
+        assert np.allclose(got, r["sheet"] + np.column_stack([r["holes"][:, 0], np.zeros(len(rings))]),
+                           atol=1e-12, rtol=0)
+        (dot,) = [ob.Geometry for ob in objs if isinstance(ob.Geometry, r3.TextDot)]
+        assert dot.Text == r["label"]
+
+
 def test_two_spliced_strips_give_cut_files_that_rebuild_the_flat_model(two_strips, capsys):
     out = two_strips.parent / "cut"
     assert scenario_history_main([str(two_strips), "--cut-files", str(out)]) == 0
@@ -174,50 +225,8 @@ def test_two_spliced_strips_give_cut_files_that_rebuild_the_flat_model(two_strip
     turn = np.array([[math.cos(step / 2), -math.sin(step / 2)], [math.sin(step / 2), math.cos(step / 2)]])
     assert np.allclose(end, turn @ [R * math.sin(SWEEP), -R * (1 - math.cos(SWEEP))], atol=1e-12, rtol=0)
 
-    # the DXF: metres, one layer per strip, outlines closed at their sheet places, holes, labels
-    doc = ezdxf.readfile(out / "parts.dxf")
-    assert doc.header["$INSUNITS"] == 6
-    msp = doc.modelspace()
-    boxes = []
-    for r in rows:
-        layer = f"S{r['strip']:03d}"
-        assert layer in doc.layers
-        polys = [e for e in msp.query(f'LWPOLYLINE[layer=="{layer}"]')
-                 if len(e) == len(r["outline"])
-                 and np.allclose(np.array(e.get_points("xy")), r["outline"] + r["sheet"], atol=1e-12, rtol=0)]
-        assert len(polys) == 1 and polys[0].closed
-        on_sheet = r["outline"] + r["sheet"]
-        boxes.append(on_sheet.min(axis=0).tolist() + on_sheet.max(axis=0).tolist())
-    assert len(msp.query("LWPOLYLINE")) == 4
-    circles = msp.query("CIRCLE")
-    assert len(circles) == 2 and all(c.dxf.radius == pytest.approx(0.005) for c in circles)
-    centres = sorted(tuple(c.dxf.center)[:2] for c in circles)
-    want_centres = sorted(tuple(by_id[k]["sheet"] + [by_id[k]["holes"][0, 0], 0.0]) for k in ("a1", "b1"))
-    assert np.allclose(centres, want_centres, atol=1e-12, rtol=0)
-    assert sorted(t.dxf.text for t in msp.query("TEXT")) == sorted(r["label"] for r in rows)
-    for i, a in enumerate(boxes):  # no two parts overlap on the sheet
-        for b in boxes[i + 1:]:
-            assert a[2] < b[0] or b[2] < a[0] or a[3] < b[1] or b[3] < a[1], (a, b)
-
-    # the 3dm: metres, a layer per strip, closed outlines, circles and text dots named after their parts
-    m3 = r3.File3dm.Read(str(out / "parts.3dm"))
-    assert str(m3.Settings.ModelUnitSystem).endswith("Meters")
-    layers = [m3.Layers[i].Name for i in range(len(m3.Layers))]
-    assert layers == ["S000", "S001"]
-    for r in rows:
-        objs = [ob for ob in m3.Objects if ob.Attributes.Name == r["id"]]
-        assert all(layers[ob.Attributes.LayerIndex] == f"S{r['strip']:03d}" for ob in objs)
-        (curve,) = [ob.Geometry for ob in objs if isinstance(ob.Geometry, r3.PolylineCurve)]
-        pts = np.array([[curve.Point(i).X, curve.Point(i).Y] for i in range(curve.PointCount)])
-        assert curve.IsClosed and np.allclose(pts[:-1], r["outline"] + r["sheet"], atol=1e-12, rtol=0)
-        rings = [ob.Geometry.TryGetCircle() for ob in objs
-                 if isinstance(ob.Geometry, r3.NurbsCurve) and ob.Geometry.IsCircle()]  # rhino3dm's circles
-        assert len(rings) == r["holes"].shape[0] and all(c.Radius == pytest.approx(0.005) for c in rings)
-        got = np.array([[c.Center.X, c.Center.Y] for c in rings]).reshape(-1, 2)
-        assert np.allclose(got, r["sheet"] + np.column_stack([r["holes"][:, 0], np.zeros(len(rings))]),
-                           atol=1e-12, rtol=0)
-        (dot,) = [ob.Geometry for ob in objs if isinstance(ob.Geometry, r3.TextDot)]
-        assert dot.Text == r["label"]
+    _check_dxf(out / "parts.dxf", rows, by_id)
+    _check_3dm(out / "parts.3dm", rows)
 
 
 def test_a_hole_diameter_is_a_length(two_strips, capsys):
