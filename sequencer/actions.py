@@ -25,7 +25,8 @@ from typing import Annotated, ClassVar, Literal
 import numpy as np
 from pydantic import AfterValidator, Field, StrictBool, model_validator
 
-from physics import Loads, Material, Model, Section, State, Supports, frame_joint_strains, imperfection, relax
+from physics import Loads, Material, Model, Section, State, Supports, imperfection, relax
+from physics.joints import RIGID_BARS_PER_JOIN, JointError, join
 from physics.wind import peak_velocity_pressure, wind_forces
 
 from .errors import FieldError, unknown
@@ -40,19 +41,6 @@ def _unique_axes(v: str) -> str:
 
 Axes = Annotated[str, Field(pattern=r"^[xyz]{1,3}$"), AfterValidator(_unique_axes)]
 """Axes as letters, e.g. "xyz" (all), "z", "xy"; each letter at most once."""
-
-RIGID_BARS_PER_JOIN = 8
-"""At most this many bracing bars per pair of a rigid join (between the two nodes' rod neighbours), counted
-against the model size limit before a join by distance is built."""
-
-RIGID_JOIN_FACTOR = 10.0
-"""EA of the bars that lock a rigid join, as a multiple of the stiffest rod segment at the joined nodes."""
-
-FRAME_JOINT_FACTOR = 1.0
-"""Rigidities of a frame joint (two framed rods joined rigidly) as a multiple of the stiffer rod's: 1 makes
-a splice exactly the continuous strip (a hinge like the rod's own over the same Voronoi length); at an
-angle the joint converges to a rigid node as the rods are refined. (A factor 10 made each splice a rigid
-stretch of 0.9 segment: a first-order error, 6 % in the pavilion's utilisation at 8 segments per piece.)"""
 
 
 @dataclass(frozen=True)
@@ -576,7 +564,7 @@ class Join(Action):
     stiff bars between the neighbours of the joined nodes, locking their
     relative rotation. Where both rods carry a material frame, a rigid joint instead holds
     their frames together: a hinge across the two joined nodes with the bending and twist
-    rigidities of the stiffer rod (FRAME_JOINT_FACTOR), stress-free in the shape it is made
+    rigidities of the stiffer rod (physics.joints.FRAME_JOINT_FACTOR), stress-free in the shape it is made
     in (segments spliced end to end, exactly one continuous strip, or two strips screwed
     together where they cross).
 
@@ -650,24 +638,12 @@ class Join(Action):
         _check_new_links(ctx.model, a, b, "a" if self.a is not None else "nodes")
         if self.type == "rigid":
             _check_rigid_frames(ctx.model, a, b)
-        edges = offsets = None
-        if self.at == "faces":
-            try:
-                edges, offsets = ctx.model.face_joins(np.column_stack([a, b]), ctx.position, ctx.directors)
-            except ValueError as e:
-                raise FieldError("at", str(e)) from None
-        model, links = ctx.model.with_links(np.column_stack([a, b]), edges=edges, offsets=offsets)
-        bars = np.zeros(0, np.int64)
-        joints = np.zeros(0, np.int64)
-        if self.type == "rigid":
-            framed = np.zeros(a.size, bool)
-            if model.framed:
-                model, joints, framed = _frame_joints(model, ctx.position, ctx.directors, a, b)
-            # a frame joint locks the relative rotation of two framed rods (both bending axes and twist);
-            # bracing bars are for the rest
-            model, bars = _rigid_bars(model, ctx.position, a[~framed], b[~framed])
-        return replace(ctx, model=model).with_entity(self.name, Entity("join", bars=bars, links=links,
-                                                                       joints=joints))
+        try:
+            model, joint = join(ctx.model, ctx.position, ctx.directors, a, b, self.type, self.at)
+        except JointError as e:
+            raise FieldError(e.field, str(e)) from None
+        return replace(ctx, model=model).with_entity(self.name, Entity("join", bars=joint.bars, links=joint.links,
+                                                                       joints=joint.frame_joints))
 
 
 def _check_new_links(model: Model, a: np.ndarray, b: np.ndarray, fieldname: str) -> None:
@@ -701,95 +677,6 @@ def _check_rigid_frames(model: Model, a: np.ndarray, b: np.ndarray) -> None:
         raise FieldError("type", f"a rigid join of node {int(framed)} (on a rod with a material frame) and node "
                                  f"{int(plain)} (on a rod without one) cannot lock their rotation: it would act as "
                                  f"a hinge; give both rods a 'normal', or join them with type: pinned")
-
-
-def _frame_joints(model: Model, x: np.ndarray, directors: np.ndarray, a: np.ndarray, b: np.ndarray):
-    """Rigid frame joints (Model.with_frame_joints) for the pairs (a, b) where both nodes lie on framed rods.
-
-    At each node the frame edge ending there or the one starting there (reversed) is taken, the
-    pair of the two rods' edges that turns least across the joint (so a splice is straight and a
-    crossing takes its smaller angle).
-    """
-    t = model.edge_count
-    inc = np.full(model.node_count, -1, np.int64)
-    out = np.full(model.node_count, -1, np.int64)
-    inc[model.edge_nodes[:, 1]] = np.arange(t)
-    out[model.edge_nodes[:, 0]] = np.arange(t)
-    X = model.layout.join(x, directors)
-    tangent = model.edge_tangents(X)
-    # side A (the segment into the joint): inc[a] as it runs (+1), or out[a] reversed (-1); side B (out of
-    # it): out[b] (+1) or inc[b] reversed (-1)
-    sides_a = [(inc[a], 1.0, 0), (out[a], -1.0, 1)]
-    sides_b = [(out[b], 1.0, 1), (inc[b], -1.0, 0)]
-    best = np.full(a.size, -np.inf)
-    pick = np.zeros((a.size, 6))
-    for ea, sa, ca in sides_a:  # four candidate pairs, each vectorised over the joints
-        for eb, sb, cb in sides_b:
-            ok = (ea >= 0) & (eb >= 0)
-            cos = np.where(ok, np.einsum("ij,ij->i", sa * tangent[np.maximum(ea, 0)],
-                                         sb * tangent[np.maximum(eb, 0)]), -np.inf)
-            better = cos > best
-            best = np.where(better, cos, best)
-            far_a = model.edge_nodes[np.maximum(ea, 0), ca]
-            far_b = model.edge_nodes[np.maximum(eb, 0), cb]
-            pick[better] = np.column_stack([ea, np.full(a.size, sa), far_a, eb, np.full(a.size, sb), far_b])[better]
-    keep = np.isfinite(best)
-    if not keep.any():
-        return model, np.zeros(0, np.int64), keep
-    if np.any(best[keep] < -0.9):
-        raise FieldError("type", "a rigid frame joint turns by more than about 155 degrees between its two "
-                                 "segments; join the strips where they meet at a smaller angle")
-    pick, a, b = pick[keep], a[keep], b[keep]
-    ea, sa, far_a, eb, sb, far_b = (pick[:, 0].astype(np.int64), pick[:, 1], pick[:, 2].astype(np.int64),
-                                    pick[:, 3].astype(np.int64), pick[:, 4], pick[:, 5].astype(np.int64))
-    nodes = np.column_stack([far_a, a, b, far_b])
-    L = model.edge_rest_length
-    l_bar = 0.5 * (L[ea] + L[eb])
-    stiff = FRAME_JOINT_FACTOR * np.maximum(model.rod_stiffness[model.edge_rod[ea]],
-                                           model.rod_stiffness[model.edge_rod[eb]])
-    # stress-free in the shape it is made in
-    rest = frame_joint_strains(model, X, nodes, np.column_stack([ea, eb]), np.column_stack([sa, sb]))
-    model, joints = model.with_frame_joints(nodes, np.column_stack([ea, eb]), np.column_stack([sa, sb]), stiff, rest,
-                                            l_bar)
-    return model, joints, keep
-
-
-def _rod_neighbours(model: Model, node: int) -> list[int]:
-    out: list[int] = []
-    for r, nodes in enumerate(model.rod_node_list):
-        hit = np.flatnonzero(nodes == node)
-        for i in hit:
-            for j in (i - 1, i + 1):
-                if 0 <= j < len(nodes):
-                    out.append(int(nodes[j]))
-                elif model.rod_closed[r]:
-                    out.append(int(nodes[j % len(nodes)]))
-    return out
-
-
-def _rigid_bars(model: Model, x: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[Model, np.ndarray]:
-    """Stiff bars between the rod neighbours of each joined pair: together with the link they lock rotation."""
-    pairs, EA, area = [], [], []
-    seg_EA, seg_A = np.zeros(model.node_count), np.zeros(model.node_count)
-    rod_bars = model.bar_rod >= 0
-    np.maximum.at(seg_EA, model.bar_nodes[rod_bars].ravel(), np.repeat(model.bar_EA[rod_bars], 2))
-    np.maximum.at(seg_A, model.bar_nodes[rod_bars].ravel(), np.repeat(model.bar_area[rod_bars], 2))
-    for i, j in zip(a, b):  # build-time loop over joints
-        na, nb = _rod_neighbours(model, int(i)) + [int(i)], _rod_neighbours(model, int(j)) + [int(j)]
-        for p in na:
-            for q in nb:
-                if (p, q) in ((int(i), int(j)),) or p == q:
-                    continue
-                if np.linalg.norm(x[p] - x[q]) > 1e-9:
-                    pairs.append((p, q))
-                    EA.append(RIGID_JOIN_FACTOR * max(seg_EA[int(i)], seg_EA[int(j)], 1e-300))
-                    area.append(max(seg_A[int(i)], seg_A[int(j)], 1e-300))
-    if not pairs:
-        return model, np.zeros(0, np.int64)
-    nodes = np.asarray(pairs, np.int64)
-    L = np.linalg.norm(x[nodes[:, 1]] - x[nodes[:, 0]], axis=1)
-    return model.with_bars(nodes, L, np.asarray(EA), np.asarray(area), np.zeros(len(L), bool),
-                           names=["rigid-join"] * len(L))
 
 
 class Cable(Action):
