@@ -373,6 +373,18 @@ def check_blas() -> dict:
     return info
 
 
+def faster_solver_hint(unknowns: int) -> str | None:
+    """A sentence for a model of about ``unknowns`` Newton unknowns when a faster sparse solver exists for
+    it than the ones installed (above ``CHOLMOD_ABOVE`` without PARDISO or CHOLMOD), else None."""
+    if unknowns <= CHOLMOD_ABOVE or has_pardiso() or has_cholmod():
+        return None
+    return (f"about {unknowns:,} unknowns: a faster sparse solver exists for models this size; "
+            f"pip install '.[pardiso]' (MKL PARDISO, x86-64, about 700 MB) or, after apt-get install "
+            f"libsuitesparse-dev, pip install '.[fast]' (CHOLMOD); without either Newton uses "
+            + ("QDLDL, or SuperLU where its factor is dense" if unknowns <= QDLDL_BELOW and has_qdldl()
+               else "SuperLU"))
+
+
 def resolve_backend(name: str, size: int = 0) -> str:
     if name not in BACKENDS:
         raise ValueError(f"unknown linear solver {name!r}; choose from {list(BACKENDS)}")

@@ -242,6 +242,18 @@ def _output_problem(out: Path, explicit: bool, scenario: str | None = None) -> s
     return None
 
 
+def _solver_hint(stages) -> str | None:
+    """Once per run: where a faster sparse solver than the installed ones exists for the largest of the
+    stages' Newton systems (physics.linalg.faster_solver_hint), which sentence says so."""
+    import numpy as np
+
+    from physics.linalg import faster_solver_hint
+
+    sizes = [3 * r.model.node_count - int(np.count_nonzero(r.supports.fixed)) + r.model.edge_count
+             for r in stages if r.solver == "newton"]
+    return faster_solver_hint(max(sizes)) if sizes else None
+
+
 def _run_and_report(args, loaded, out: Path, golden_file: Path | None) -> int:
     from .runner import run
 
@@ -300,6 +312,9 @@ def _run_and_report(args, loaded, out: Path, golden_file: Path | None) -> int:
                            getattr(r, "buckling_factors", None)) for r in result.stages]
         print()
         print(_table(rows, STAGE_HEADER))
+        hint = _solver_hint(result.stages)
+        if hint:
+            print(f"note: {hint}")
     if not result.ok:
         print(f"error: {result.message}", file=sys.stderr)
         print(f"stages up to the failure are kept in {out}", file=sys.stderr)

@@ -172,3 +172,12 @@ def test_a_shifted_copy_of_a_pattern_matrix_shares_its_qdldl_analysis():
     assert linalg.same_pattern(other) is None  # the same size and count of entries, not the same pattern
     np.testing.assert_allclose(other @ linalg.factor_pd(other, "qdldl")(b), b, atol=1e-12)
     assert len(linalg._QDLDL) == 2
+
+
+def test_the_run_is_told_of_a_faster_solver_only_where_one_would_be():
+    assert linalg.faster_solver_hint(linalg.CHOLMOD_ABOVE) is None  # qdldl or SuperLU serve this size anyway
+    hint = linalg.faster_solver_hint(linalg.CHOLMOD_ABOVE + 1)
+    if linalg.has_pardiso() or linalg.has_cholmod():
+        assert hint is None  # the faster one is installed and chosen
+    else:
+        assert "pip install '.[pardiso]'" in hint and "pip install '.[fast]'" in hint and "libsuitesparse-dev" in hint
