@@ -349,12 +349,11 @@ class System:
         if self.framed is None:
             return True
         X0, X1 = np.asarray(x0).reshape(-1, 3), np.asarray(x1).reshape(-1, 3)
-        n = self.n
+        layout = self.layout
         prev = None
         for t in np.linspace(0.0, 1.0, samples + 1):
-            X = X0 + t * (X1 - X0)
-            d = X[n:]
-            X = np.vstack([X[:n], d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]])
+            p, d = layout.split(X0 + t * (X1 - X0), copy=False)
+            X = layout.join(p, d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None])
             m = self.framed.strains(X)[:, 2]
             if prev is not None and float(np.abs(m - prev).max(initial=0.0)) > np.pi:
                 return False

@@ -105,7 +105,7 @@ def _predictor(system: System, prob, x: np.ndarray, xt: np.ndarray, backend: str
     if lu is None:
         return None if switch else out
     if switch:
-        span = float(np.ptp(np.asarray(out).reshape(-1, 3)[: system.n], axis=0).max()) or 1.0
+        span = float(np.ptp(system.layout.positions(out), axis=0).max()) or 1.0
         xs = _switch_branch(system, prob, x, out, 0.25 * span, backend)
         if xs is None:
             return None  # nothing to switch to: the caller's own prediction stands
@@ -230,7 +230,6 @@ def _switch_branch(system: System, prob, x_start: np.ndarray, xt: np.ndarray, sp
     from ..stability import buckling_factors, mode_rows
 
     free = prob.free_flat
-    n = system.n
     x = xt
     E = system.energy(x)
     moved = False
@@ -246,13 +245,14 @@ def _switch_branch(system: System, prob, x_start: np.ndarray, xt: np.ndarray, sp
         if out is None or not out[0].size or not out[0][0] <= 1.0:
             break
         v = mode_rows(out[1][:, 0], free, system.rows)  # largest component positive: the default sign
-        lean = np.asarray(x_start).reshape(-1, 3)[:n] - system.model.node_position0
+        lean = system.layout.positions(x_start) - system.model.node_position0
+        vn = system.layout.positions(v)
         # node by node, how far the structure's lean points the way the mode moves (the shape aside)
-        along = float(np.abs(np.einsum("ij,ij->i", v[:n], lean)).sum()) / (
-            float((np.linalg.norm(v[:n], axis=1) * np.linalg.norm(lean, axis=1)).sum()) or 1.0)
+        along = float(np.abs(np.einsum("ij,ij->i", vn, lean)).sum()) / (
+            float((np.linalg.norm(vn, axis=1) * np.linalg.norm(lean, axis=1)).sum()) or 1.0)
         if along > ALIGNED and not moved:
             return None  # the lean moves the nodes the mode's way: the Newton steps follow it onto its branch
-        proj = _dot(v[:n], lean) / ((float(np.linalg.norm(v[:n])) * float(np.linalg.norm(lean))) or 1.0)
+        proj = _dot(vn, lean) / ((float(np.linalg.norm(vn)) * float(np.linalg.norm(lean))) or 1.0)
         if abs(proj) > 1e-6:
             v = np.sign(proj) * v
         step = v.reshape(-1)[free]
@@ -511,7 +511,7 @@ def _lag_friction(system: System, prob, x0: np.ndarray, x: np.ndarray, settings:
         iterations += its
         if not ok:
             return False, f"did not converge with friction lagged from the last state: {why}", x, iterations, res, stable
-        change = float(np.abs(xn - x)[: system.model.node_count].max())
+        change = float(np.abs(system.layout.positions(xn - x)).max())
         x = xn
         if change <= still:
             break
@@ -588,12 +588,12 @@ def solve(model: Model, supports: Supports, loads: Loads, state: State | None = 
     # loads ramp from those in force before (none, unless the caller says otherwise)
     f_old = np.zeros_like(f_new)
     if settings.previous_loads is not None:
-        f_old[: model.node_count] = settings.previous_loads.external(model)
+        model.layout.positions(f_old)[:] = settings.previous_loads.external(model)
     ramp_loads = not np.array_equal(f_old, f_new)
     # only the loads change (no support moved or turned, no rest length changed): the far-from-equilibrium
     # Hessian keeps the tensile geometric stiffness, which carries the membrane action of a loaded shell
-    n = model.node_count
-    span = float(np.ptp(np.vstack([x0[:n], prob.target[:n]]), axis=0).max()) or 1.0
+    span = float(np.ptp(np.vstack([model.layout.positions(x0), model.layout.positions(prob.target)]),
+                        axis=0).max()) or 1.0
     moving = not (ramp_loads and np.array_equal(start, end) and _clamps_hold(system, x0)
                   and system.internal_energy(x0) <= 1e-9 * float(np.abs(f_new - f_old).sum()) * span)
     step_cap = 0.25 * span
