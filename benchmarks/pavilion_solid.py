@@ -22,7 +22,7 @@ the output; scenarios/pavilion.yaml is not changed):
 
     python benchmarks/pavilion_solid.py                    # 20 segments per strip (the test run's)
     python benchmarks/pavilion_solid.py --segments 12      # the bundled 60 per strip
-    python benchmarks/pavilion_solid.py --outer even --strap 0.10 --segments 12   # the layout that holds
+    python benchmarks/pavilion_solid.py --outer even --strap 0.10   # holds at 20 segments per strip
     python benchmarks/pavilion_solid.py --peaks out.h5     # where the peaks of a written run sit
 
 Measured 2026-12-16 (2-core machine shared with other jobs, load 3-5: wall times are loose); per stage
@@ -46,7 +46,7 @@ utilisation check stops the run), 20 segments per strip unless said:
 | even outer, feet 110 mm wide | 14.3 / 3.6 / .36 / .39 / x | 0 / .492 / **1.159** / **1.256** / x | 0/58/176/23 | 102 s |
 | **even outer, straps 0.10 m** | 8.5 / 1.89 / .52 / .40 / .39 / .38 / .45 | 0 / .494 / .715 / .869 / .882 / .937 / .450 | 0/51/87/39/13/15/10 | 46 s |
 | even outer, straps 0.10 m, parts -16.4, 7.0, 5.4, 4.1, -10.3 mm | 8.5 / .65 / .31 / .39 / x | 0 / .494 / .759 / **1.078** / x | 0/127/123/148 | 81 s |
-| even outer, straps 0.10 m, 60 segments | (running when this was written) | | | |
+| even outer, straps 0.10 m, 60 segments | 8.5 / 1.97 / .60 / (.62) / x | 0 / .496 / .769 / not converged / x | 0/52/97/3900 | 1512 s in couple |
 
 What the runs show (``--peaks``, and the foot reactions and axial forces in the written runs):
 
@@ -73,15 +73,19 @@ What the runs show (``--peaks``, and the foot reactions and axial forces in the 
   has no resolution-independent peak in this model; the layout must keep the layers apart there.
 - The straps at 0.05 m drag the layers over each other at every connection before the bolts exist (no
   contact is excluded there yet; a strip's edge props the other up, 41 mm above it at 60 segments, and one
-  strap pulls 1110 N against 200 N in the bundled ring): 1.45 at 60 segments, 0.95 at 20. Straps to
-  0.10 m stop before the strips overlap much, and the bolts close the rest.
+  strap pulls 1110 N, against at most 202 N in the bundled ring): 1.45 at 60 segments, 0.95 at 20. Straps to
+  0.10 m stop before the strips overlap much, and the bolts close the rest: at 20 segments per strip in
+  39 iterations; at 60 the bolts' closing of 0.10 m in one step did not converge (12 cut-backs, 3900
+  iterations, 0 % of the step), so the ring that holds at 60 segments per strip is not found yet: the
+  bolts would need to close in increments, or the straps to end nearer.
 - The two layers cannot both keep the bundled ring's bends: each pair has one bending segment that bulges
   (0.05 m longer than its neighbour's), the even strips' second part, by 59 mm towards the convex side on
-  the inner leg, and the odd strips' fourth, by a few millimetres on the outer leg. With the odd strips
-  outer, the bulging e2 runs into o2 (218 N at mid-part, e2 utilisation 1.25); with the even strips outer,
-  e2 bulges freely, and o4 meets e4 where the bulge is small. Hence even outer.
+  the inner leg, and the odd strips' fourth, by about 9 mm on the outer leg. With the odd strips outer,
+  the bulging e2 runs into o2 (218 N at mid-part; e2 reaches 1.25 once o1 no longer buckles); with the
+  even strips outer, e2 bulges freely, and o4 meets e4 where the bulge is small. Hence even outer.
 - Narrower inner feet (110 mm) keep the layers apart at r = 1.5 m, but the strips lean in to r = 1.33 m
-  (pitch 104 mm), they still touch, and the narrow section carries the splice's moment: 1.26.
+  (pitch 104 mm), they still touch (130 N at the first nodes), and the narrow part, bent by its
+  neighbours, reaches 1.26 at s = 0.75 m (e1, weak axis 48 N m).
 """
 
 from __future__ import annotations
