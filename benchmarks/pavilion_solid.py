@@ -47,6 +47,7 @@ utilisation check stops the run), 20 segments per strip unless said:
 | **even outer, straps 0.10 m** | 8.5 / 1.89 / .52 / .40 / .39 / .38 / .45 | 0 / .494 / .715 / .869 / .882 / .937 / .450 | 0/51/87/39/13/15/10 | 46 s |
 | even outer, straps 0.10 m, parts -16.4, 7.0, 5.4, 4.1, -10.3 mm | 8.5 / .65 / .31 / .39 / x | 0 / .494 / .759 / **1.078** / x | 0/127/123/148 | 81 s |
 | even outer, straps 0.10 m, 60 segments | 8.5 / 1.97 / .60 / (.62) / x | 0 / .496 / .769 / not converged / x | 0/52/97/3900 | 1512 s in couple |
+| even outer, straps 0.07 m, 60 segments | 8.5 / 1.97 / .54 / (couple unfinished after 12 min) | 0 / .496 / **1.018** | 0/52/151 | |
 
 What the runs show (``--peaks``, and the foot reactions and axial forces in the written runs):
 
