@@ -23,11 +23,12 @@ from .solvers.common import DynamicRelaxationSettings, NewtonSettings, Settings,
 from .outputs import Results, clearance, evaluate, imperfection, linear_response, relax
 from .contact import ContactSettings, Obstacle
 from .terms import frame_joint_strains
+from .linalg import faster_solver_hint
 
 
 __all__ = [
     "Material", "Section", "ModelBuilder", "Model", "Supports", "Loads", "State", "Report",
     "solve", "SOLVERS", "settings_for", "Settings", "NewtonSettings", "DynamicRelaxationSettings",
     "VerletSettings", "Results", "evaluate", "clearance", "ContactSettings", "Obstacle", "imperfection", "relax", "linear_response",
-    "DofLayout", "frame_joint_strains", "Status",
+    "DofLayout", "frame_joint_strains", "Status", "faster_solver_hint",
 ]

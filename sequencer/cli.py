@@ -247,7 +247,7 @@ def _solver_hint(stages) -> str | None:
     stages' Newton systems (physics.linalg.faster_solver_hint), which sentence says so."""
     import numpy as np
 
-    from physics.linalg import faster_solver_hint
+    from physics import faster_solver_hint
 
     sizes = [3 * r.model.node_count - int(np.count_nonzero(r.supports.fixed)) + r.model.edge_count
              for r in stages if r.solver == "newton"]
