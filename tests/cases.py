@@ -95,3 +95,26 @@ def run_text(tmp_path, text: str, name: str = "s"):
     path = tmp_path / f"{name}.yaml"
     path.write_text(text)
     return run(load_scenario(path), tmp_path / f"{name}.h5")
+
+
+DIVERGING_VERLET = """\
+name: div
+materials:
+  ply: {E: 5.0e9, density: 600}
+sections:
+  strip: {type: rectangle, b: 0.05, t: 0.004}
+geometry:
+  rods:
+    - {name: arch, material: ply, section: strip, line: {start: [0, 0, 0], end: [1, 0, 0]}, segments: 20,
+       rest: straight}
+stages:
+  - name: pin
+    actions:
+      - {action: pin, nodes: [arch.start, arch.end]}
+  - name: weight
+    solver: {method: verlet, options: {dt: 0.1}}
+    actions:
+      - {action: self_weight}
+"""
+"""A plywood strip pinned at both ends, then its self-weight by Verlet at a time step (0.1 s) about 5000
+times its stability estimate: the second stage diverges."""

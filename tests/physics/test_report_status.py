@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from cases import DIVERGING_VERLET
 from physics import (DynamicRelaxationSettings, Loads, Material, ModelBuilder, NewtonSettings, Report, Section, State,
                      Status, Supports, VerletSettings, solve)
 
@@ -54,25 +55,7 @@ def test_a_stage_carries_its_solve_as_one_report(tmp_path):
     from sequencer import load_scenario, run
 
     p = tmp_path / "div.yaml"
-    p.write_text("""\
-name: div
-materials:
-  ply: {E: 5.0e9, density: 600}
-sections:
-  strip: {type: rectangle, b: 0.05, t: 0.004}
-geometry:
-  rods:
-    - {name: arch, material: ply, section: strip, line: {start: [0, 0, 0], end: [1, 0, 0]}, segments: 20,
-       rest: straight}
-stages:
-  - name: pin
-    actions:
-      - {action: pin, nodes: [arch.start, arch.end]}
-  - name: weight
-    solver: {method: verlet, options: {dt: 0.1}}
-    actions:
-      - {action: self_weight}
-""")
+    p.write_text(DIVERGING_VERLET)
     first, last = run(load_scenario(p)).stages
     assert first.status in (Status.CONVERGED, Status.ROUND_OFF) and first.converged
     assert last.status is Status.DIVERGED and not last.converged and last.report.diverged

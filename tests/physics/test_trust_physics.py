@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cases import pinned_elastica, rod
+from cases import DIVERGING_VERLET, pinned_elastica, rod
 from physics import Loads, Material, ModelBuilder, NewtonSettings, Section, State, Supports, evaluate, solve
 from physics.solvers.common import ELASTIC_STRAIN, STRAIN_LIMIT
 
@@ -90,25 +90,7 @@ def test_a_diverged_stage_stores_its_last_good_state_not_the_blown_up_one(tmp_pa
     from sequencer import load_scenario, run
 
     p = tmp_path / "div.yaml"
-    p.write_text("""\
-name: div
-materials:
-  ply: {E: 5.0e9, density: 600}
-sections:
-  strip: {type: rectangle, b: 0.05, t: 0.004}
-geometry:
-  rods:
-    - {name: arch, material: ply, section: strip, line: {start: [0, 0, 0], end: [1, 0, 0]}, segments: 20,
-       rest: straight}
-stages:
-  - name: pin
-    actions:
-      - {action: pin, nodes: [arch.start, arch.end]}
-  - name: weight
-    solver: {method: verlet, options: {dt: 0.1}}
-    actions:
-      - {action: self_weight}
-""")
+    p.write_text(DIVERGING_VERLET)
     r = run(load_scenario(p), tmp_path / "div.h5")
     stage = r.stages[-1]
     assert not stage.converged and "diverged" in stage.reason and "last converged one (the stage start)" in stage.reason
